@@ -4,7 +4,10 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <string>
 
+#include "core/conventions.h"
+#include "core/error.h"
 #include "core/signal.h"
 
 namespace mimu::calib {
@@ -125,6 +128,45 @@ SphereFit FitSphere(const std::vector<Vec3>& points, const SphereFitParams& p) {
   }
   fit.ok = kept >= p.min_points && kept >= p.min_kept_fraction * finite &&
            fit.coverage >= p.min_coverage;
+  return fit;
+}
+
+OrientedHardIronFit FitHardIronWithOrientation(const std::vector<Quat>& q_ES,
+                                               const std::vector<Vec3>& mag) {
+  if (q_ES.size() != mag.size()) {
+    throw Error("FitHardIronWithOrientation: " + std::to_string(q_ES.size()) +
+                " orientations but " + std::to_string(mag.size()) + " readings");
+  }
+  // Normal equations of [R_kᵀ  I] [h_E; b] = m_k.
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  Mat6 A = Mat6::Zero();
+  Vec6 rhs = Vec6::Zero();
+  std::vector<Mat3> Rt(q_ES.size());
+  OrientedHardIronFit fit;
+  for (size_t k = 0; k < q_ES.size(); ++k) {
+    if (!mag[k].allFinite() || !q_ES[k].coeffs().allFinite()) continue;
+    Rt[k] = QuatToMatrix(q_ES[k].normalized()).transpose();
+    Eigen::Matrix<double, 3, 6> J;
+    J << Rt[k], Mat3::Identity();
+    A += J.transpose() * J;
+    rhs += J.transpose() * mag[k];
+    ++fit.used;
+  }
+  if (fit.used < 10) return fit;
+  const Eigen::SelfAdjointEigenSolver<Mat6> eig(A);
+  if (!(eig.eigenvalues()[0] > 1e-6 * eig.eigenvalues()[5])) return fit;
+  const Vec6 x = eig.eigenvectors() * (eig.eigenvalues().cwiseInverse().asDiagonal() *
+                                       (eig.eigenvectors().transpose() * rhs));
+  fit.field_earth = x.head<3>();
+  fit.hard_iron = x.tail<3>();
+  double ss = 0.0;
+  for (size_t k = 0; k < q_ES.size(); ++k) {
+    if (!mag[k].allFinite() || !q_ES[k].coeffs().allFinite()) continue;
+    ss += (mag[k] - Rt[k] * fit.field_earth - fit.hard_iron).squaredNorm();
+  }
+  fit.rms_residual = std::sqrt(ss / fit.used);
+  fit.ok = true;
   return fit;
 }
 

@@ -60,6 +60,25 @@ double DirectionCoverage(const std::vector<Vec3>& unit_directions);
 /// Fits a sphere to `points` (e.g. magnetometer samples). Non-finite points are ignored.
 SphereFit FitSphere(const std::vector<Vec3>& points, const SphereFitParams& params = {});
 
+/// Hard iron with the orientations known (e.g. from optical motion capture): the linear least
+/// squares of m_k = R_kᵀ h_E + b over the pairs given, 6 unknowns, the earth-frame field h_E and
+/// the sensor-frame offset b (R_k the matrix of q_ES at sample k, core/conventions.h). Unlike
+/// the sphere fit it uses the field's direction, so it separates b from h_E as soon as the
+/// orientations are not all alike; it does not trim, so select clean samples.
+struct OrientedHardIronFit {
+  /// false: fewer than 10 pairs, or orientations too alike for b to be told from h_E (the
+  /// normal matrix' smallest eigenvalue below 1e-6 of its largest).
+  bool ok = false;
+  Vec3 hard_iron = Vec3::Zero();    ///< b, in the readings' unit
+  Vec3 field_earth = Vec3::Zero();  ///< h_E
+  double rms_residual = 0.0;        ///< |m_k − R_kᵀ h_E − b|, rms over the pairs
+  int used = 0;                     ///< pairs with a finite reading and orientation
+};
+
+/// Throws mimu::Error when the sizes differ.
+OrientedHardIronFit FitHardIronWithOrientation(const std::vector<Quat>& q_ES,
+                                               const std::vector<Vec3>& mag);
+
 }  // namespace mimu::calib
 
 #endif  // MIMU_CALIB_MAG_SPHERE_H_

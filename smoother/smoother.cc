@@ -204,10 +204,8 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   std::vector<double> knot_t(ni);
   for (int i = 0; i < ni; ++i) knot_t[i] = log.t[knots[i]];
   // Mean gyro rate over each knot's ±1 s neighbourhood: the heading test applies below the
-  // heading-check limit; the hard-iron sphere fit uses slow knots only (below the paper's
-  // 20°/s static/dynamic split, Sec. 3.1), where the knot-mean field is a clean vector.
-  constexpr double kSlowRate = 0.35;
-  std::vector<bool> heading_checked(ni, false), slow_knot(ni, false);
+  // heading-check limit.
+  std::vector<bool> heading_checked(ni, false);
   {
     std::vector<double> prefix(n + 1, 0.0);
     for (int s = 0; s < n; ++s) prefix[s + 1] = prefix[s] + log.gyr.row(s).norm();
@@ -216,7 +214,6 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
       const int a = std::max(0, knots[i] - half), b = std::min(n, knots[i] + half + 1);
       const double rate_i = (prefix[b] - prefix[a]) / (b - a);
       heading_checked[i] = rate_i < p.mag_heading_check_max_rate;
-      slow_knot[i] = rate_i < kSlowRate;
     }
   }
   std::vector<int> ref_idx;
@@ -260,7 +257,7 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
 
   const int outer = std::max(1, p.outer_iterations);
   // Joint hard iron: forced by estimate_hard_iron, or switched on after the first solve when
-  // the clean, slow knots cover enough field directions in the sensor frame to separate a
+  // the clean moving knots cover enough field directions in the sensor frame to separate a
   // hard iron from heading and spatial field changes (mag_hard_iron_min_coverage).
   bool hard_iron_on = p.estimate_hard_iron || hard_iron_auto;
   double mag_coverage = 0.0;
@@ -337,6 +334,18 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
           // Soft rejection below the threshold: a knot whose field deviates by a fraction s of
           // the threshold counts with information 1/(1 + (k s)²).
           const double soft = 1.0 / std::sqrt(1.0 + std::pow(p.mag_soft_weight * mag_score[i], 2));
+          if (hard_iron_on && st.knot_seg[i] < 0) {
+            // With the joint hard iron, the full field vector against the tilt that gyro and
+            // accelerometer give, still wrapped so that it moves only heading: the hard iron
+            // and the field (magnitude and dip) see all three components, roll and pitch none.
+            // Heading residuals plus the magnitude (sphere-fit) residual of slow knots, which
+            // this replaced, leave the hard iron to trade against heading: forced on BROAD's 14
+            // files, mean total 2.28° then, 1.54° now; phone trial 27 4.61° then, 2.12° now.
+            problem.AddResidualBlock(
+                new HeadingOnlyJacobian(MagFullFactor::Create(iv[i], mag_info * soft)),
+                new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field, st.hard_iron);
+            continue;
+          }
           problem.AddResidualBlock(
               new HeadingOnlyJacobian(MagHeadingFactor::Create(iv[i], mag_info * horiz * soft)),
               new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.HardIronAt(i));
@@ -344,12 +353,6 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
             problem.AddResidualBlock(MagNormFactor::Create(iv[i], mag_info),
                                      new ceres::CauchyLoss(p.mag_cauchy), st.field,
                                      st.HardIronAt(i));
-          } else if (hard_iron_on && slow_knot[i]) {
-            // Heading residuals alone leave the hard iron's magnitude direction free; the
-            // orientation-free magnitude residual is the sphere fit that pins it. Slow knots
-            // only: there the knot-mean field is a clean vector.
-            problem.AddResidualBlock(MagNormFactor::Create(iv[i], mag_info),
-                                     new ceres::CauchyLoss(p.mag_cauchy), st.field, st.hard_iron);
           }
         }
       }

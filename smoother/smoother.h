@@ -97,13 +97,15 @@ struct SmootherParams {
   double mag_delay_max_s = 0.05;
   /// Default heading-only: on BROAD the full-vector factor cost 0.3° mean inclination.
   MagMode mag_mode = MagMode::kHeadingOnly;
-  /// Estimate a hard-iron offset jointly, with heading residuals and an orientation-free
-  /// magnitude (sphere-fit) residual, started from a sphere fit of the readings
+  /// Estimate a hard-iron offset jointly: the clean knots' magnetometer residual becomes the
+  /// full field vector against the tilt that gyro and accelerometer give, still wrapped so that
+  /// it moves only heading (HeadingOnlyJacobian), so hard iron, field magnitude and dip see all
+  /// three components and roll and pitch none. Started from a sphere fit of the readings
   /// (calib/mag_sphere.h) when the fit is trustworthy (coverage, at least half the readings
   /// kept), else from zero, with a prior of std mag_hard_iron_prior_rel · |field| around that
-  /// start. Default off:
-  /// on BROAD's calibrated sensor it traded off against lab field gradients in translation
-  /// trials (mean total 1.36° → 1.6–2.6° depending on the prior).
+  /// start. Default off: on BROAD's calibrated sensor it trades against lab field gradients
+  /// (forced on all 14 files: mean total 1.54° against 1.22° off; translation trials 16 and 18
+  /// 3.4° against 0.6–0.7°), though it takes phone trial 27 from 6.2° to 2.1°.
   bool estimate_hard_iron = false;
   double mag_hard_iron_prior_rel = 0.05;
   /// Opt-in automatic switch (default 0 = off): unforced, the joint hard iron is switched on

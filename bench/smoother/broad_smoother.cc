@@ -22,8 +22,11 @@
 //    heading error that the north tilt component alone would cause through the magnetometer
 //    (−tan(dip) · north): a heading offset at rest that the tilt does not explain is a
 //    difference between the magnetometer's north and the reference's.
-// --hard-iron additionally smooths 33_disturbed_attached_magnet_2cm with the joint hard-iron
-// estimate off and on (estimate_hard_iron) and prints both.
+// --hard-iron additionally smooths 33_disturbed_attached_magnet_2cm (issue 5's hard-iron trial)
+// and 27_disturbed_phone_vibration_B (a phone on the sensor: a hard iron) with the joint hard-iron
+// estimate off and on (estimate_hard_iron), and, as a check of the premise rather than a
+// method, with the hard iron fitted against the reference orientation over the samples the
+// smoother kept, applied as a calibration (estimate off).
 // --json OUT writes every figure, per trial, with the diagnostics under "diagnostics" when
 // --diagnostics is given.
 //
@@ -39,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/mag_sphere.h"
 #include "calib/time_offset.h"
 #include "core/error.h"
 #include "core/io/broad_mat.h"
@@ -47,6 +51,7 @@
 #include "eval/broad_runner.h"
 #include "eval/metrics.h"
 #include "eval/tables.h"
+#include "smoother/mag_delay.h"
 #include "smoother/smoother.h"
 
 namespace {
@@ -86,19 +91,16 @@ constexpr double kTargetMeanTotalDeg = 1.3;
 constexpr double kTargetMeanInclinationDeg = 0.45;
 constexpr double kTargetMarginOverVqfDeg = 0.3;
 
-constexpr char kHardIronTrial[] = "33_disturbed_attached_magnet_2cm";
+/// --hard-iron: issue 5's trial, and the phone trial, whose sensor-frame offset is a hard iron.
+const std::vector<std::string> kHardIronTrials = {"33_disturbed_attached_magnet_2cm",
+                                                  "27_disturbed_phone_vibration_B"};
 constexpr int kDeg = 2;
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 struct TrialRun {
   mimu::eval::OrientationMetrics metrics;
   mimu::smoother::SmootherSummary summary;
   double median_runtime_s = 0.0;
+  mimu::VecX mag_disturbed;  ///< the trajectory's flag (first run)
 };
 
 /// The estimate read `shift` samples off: sample k carries q_{k+shift} (clamped at the ends).
@@ -163,10 +165,11 @@ TrialRun SmoothTrial(const mimu::io::BroadTrial& trial,
     if (i == 0) {
       r.metrics = mimu::eval::ScoreBroadTrial(trial, res.trajectory);
       r.summary = res.summary;
+      r.mag_disturbed = *res.trajectory.extra.Find("mag_disturbed");
       if (diag != nullptr) *diag = Diagnose(trial, res.trajectory);
     }
   }
-  r.median_runtime_s = Median(times);
+  r.median_runtime_s = mimu::Median(times);
   return r;
 }
 
@@ -401,29 +404,62 @@ int Run(int argc, char** argv) {
               << rt.Format();
   }
 
-  nlohmann::json jhard;
-  if (hard_iron) {
-    const std::string path = dir + "/" + kHardIronTrial + ".mat";
+  nlohmann::json jhard_all;
+  for (const std::string& hard_iron_trial : kHardIronTrials) {
+    if (!hard_iron) break;
+    nlohmann::json jhard;
+    const std::string path = dir + "/" + hard_iron_trial + ".mat";
     const mimu::io::BroadTrial trial = mimu::io::ReadBroadMat(path);
     mimu::eval::TextTable h(
-        {"joint hard iron", "total", "heading", "incl.", "hard iron [uT]", "runtime [s]"});
-    for (bool on : {false, true}) {
-      mimu::smoother::SmootherParams p = params;
-      p.estimate_hard_iron = on;
-      const TrialRun r = SmoothTrial(trial, p, runs);
-      const mimu::Vec3& b = r.summary.hard_iron;
-      h.AddRow({on ? "on" : "off", FormatNumber(r.metrics.all.total_deg, kDeg),
+        {"hard iron", "total", "heading", "incl.", "hard iron [uT]", "runtime [s]"});
+    auto add_row = [&](const std::string& label, const std::string& key, const TrialRun& r,
+                       const mimu::Vec3* b) {
+      h.AddRow({label, FormatNumber(r.metrics.all.total_deg, kDeg),
                 FormatNumber(r.metrics.all.heading_deg, kDeg),
                 FormatNumber(r.metrics.all.inclination_deg, kDeg),
-                on ? "[" + FormatNumber(b.x(), 1) + ", " + FormatNumber(b.y(), 1) + ", " +
-                         FormatNumber(b.z(), 1) + "]"
-                   : "-",
+                b != nullptr ? "[" + FormatNumber(b->x(), 2) + ", " + FormatNumber(b->y(), 2) +
+                                   ", " + FormatNumber(b->z(), 2) + "]"
+                             : "-",
                 FormatNumber(r.median_runtime_s, 3)});
       nlohmann::json j = r.metrics.ToJson();
       j["summary"] = r.summary.ToJson();
-      jhard[on ? "on" : "off"] = j;
+      if (b != nullptr) j["hard_iron"] = {b->x(), b->y(), b->z()};
+      jhard[key] = j;
+    };
+    mimu::smoother::SmootherParams p = params;
+    p.estimate_hard_iron = false;
+    const TrialRun off = SmoothTrial(trial, p, runs);
+    add_row("joint estimate off", "off", off, nullptr);
+    p.estimate_hard_iron = true;
+    const TrialRun on = SmoothTrial(trial, p, runs);
+    add_row("joint estimate on", "on", on, &on.summary.hard_iron);
+    // Not a method, a check of the premise: the hard iron fitted against the REFERENCE
+    // orientation (calib::FitHardIronWithOrientation) over the samples the smoother without it
+    // kept, the magnetometer read at the smoother's latency estimate, then subtracted from the
+    // log as a calibration and smoothed with the joint estimate off. If even this offset
+    // scores worse than none, no hard-iron estimate from the log can win on this trial.
+    const mimu::MatX3 mag = mimu::smoother::ShiftMagnetometer(trial.imu, off.summary.mag_delay_s);
+    std::vector<mimu::Quat> q;
+    std::vector<mimu::Vec3> m;
+    for (int k = 0; k < trial.imu.size(); ++k) {
+      if (off.mag_disturbed[k] != 0.0 || trial.reference.q_wxyz.row(k).hasNaN()) continue;
+      q.push_back(trial.reference.q(k));
+      m.push_back(mag.row(k).transpose());
     }
-    std::cout << "\n" << kHardIronTrial << ", smoother params as above:\n" << h.Format();
+    const mimu::calib::OrientedHardIronFit fit = mimu::calib::FitHardIronWithOrientation(q, m);
+    if (fit.ok) {
+      mimu::io::BroadTrial corrected = trial;
+      corrected.imu.mag.rowwise() -= fit.hard_iron.transpose();
+      p.estimate_hard_iron = false;
+      const TrialRun oracle = SmoothTrial(corrected, p, runs);
+      add_row("reference fit, as calibration", "reference_fit", oracle, &fit.hard_iron);
+    }
+    std::cout << "\n"
+              << hard_iron_trial << ", smoother params as above (reference fit: " << fit.used
+              << " samples the smoother kept, rms residual " << FormatNumber(fit.rms_residual, 2)
+              << " uT" << (fit.ok ? "" : "; no fit: orientations too alike") << "):\n"
+              << h.Format();
+    jhard_all[hard_iron_trial] = jhard;
   }
 
   if (!json_out.empty()) {
@@ -435,7 +471,7 @@ int Run(int argc, char** argv) {
                          {{"total_deg", vmean.total},
                           {"heading_deg", vmean.heading},
                           {"inclination_deg", vmean.inclination}}}};
-    if (hard_iron) j["hard_iron_" + std::string(kHardIronTrial)] = jhard;
+    if (hard_iron) j["hard_iron"] = jhard_all;
     mimu::io::WriteJsonFile(json_out, j);
   }
   return 0;

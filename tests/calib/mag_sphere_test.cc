@@ -1,5 +1,6 @@
 // Sphere fit of magnetometer readings (calib/mag_sphere.h) on hand-made readings with a known
-// centre (hard iron) and radius (field magnitude).
+// centre (hard iron) and radius (field magnitude), and the hard-iron fit with known
+// orientations on readings m = Rᵀ h_E + b made from known h_E and b.
 #include "calib/mag_sphere.h"
 
 #include <gtest/gtest.h>
@@ -7,6 +8,7 @@
 #include <random>
 
 #include "core/conventions.h"
+#include "core/error.h"
 
 namespace mimu::calib {
 namespace {
@@ -130,6 +132,75 @@ TEST(SphereFitTest, TooFewOrNonFiniteReadings) {
   ASSERT_TRUE(f.ok);
   EXPECT_EQ(f.kept, 99);
   EXPECT_NEAR((f.center - kCenter).norm(), 0.0, 1e-9);
+}
+
+const Vec3 kFieldEarth(0.0, 16.0, -41.0);  // about BROAD's lab field, µT (ENU, dip 69°)
+
+/// n random orientations (uniform quaternions) and the readings m = Rᵀ h_E + kCenter of each,
+/// with white noise of `noise` per axis.
+void OrientedReadings(int n, double noise, uint32_t seed, std::vector<Quat>* q,
+                      std::vector<Vec3>* m) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int i = 0; i < n; ++i) {
+    const Quat qi = Quat(g(rng), g(rng), g(rng), g(rng)).normalized();
+    q->push_back(qi);
+    m->push_back(QuatToMatrix(qi).transpose() * kFieldEarth + kCenter +
+                 noise * Vec3(g(rng), g(rng), g(rng)));
+  }
+}
+
+TEST(OrientedHardIronTest, ExactReadingsGiveTheOffsetAndTheEarthField) {
+  std::vector<Quat> q;
+  std::vector<Vec3> m;
+  OrientedReadings(50, 0.0, 6, &q, &m);
+  const OrientedHardIronFit f = FitHardIronWithOrientation(q, m);
+  ASSERT_TRUE(f.ok);
+  EXPECT_EQ(f.used, 50);
+  EXPECT_NEAR((f.hard_iron - kCenter).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((f.field_earth - kFieldEarth).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(f.rms_residual, 0.0, 1e-9);
+}
+
+TEST(OrientedHardIronTest, NoisyReadingsAndNonFinitePairs) {
+  std::vector<Quat> q;
+  std::vector<Vec3> m;
+  OrientedReadings(2000, 0.5, 7, &q, &m);
+  m[10] = Vec3::Constant(std::nan(""));
+  q[20].coeffs().setConstant(std::nan(""));
+  const OrientedHardIronFit f = FitHardIronWithOrientation(q, m);
+  ASSERT_TRUE(f.ok);
+  EXPECT_EQ(f.used, 1998);
+  // Standard error about 0.5 / sqrt(1998 / 2) per axis = 0.016 µT: 0.1 is six of them.
+  EXPECT_LT((f.hard_iron - kCenter).norm(), 0.1);
+  EXPECT_LT((f.field_earth - kFieldEarth).norm(), 0.1);
+  EXPECT_NEAR(f.rms_residual, 0.5 * std::sqrt(3.0), 0.05);
+}
+
+TEST(OrientedHardIronTest, NoFitWhenTheOrientationsCannotSeparateTheOffset) {
+  // One orientation: any b' = b + d with h' = h − R d fits as well.
+  std::vector<Quat> q(40, QuatFromEulerZyx(0.3, -0.2, 1.0));
+  std::vector<Vec3> m;
+  for (const Quat& qi : q) m.push_back(QuatToMatrix(qi).transpose() * kFieldEarth + kCenter);
+  EXPECT_FALSE(FitHardIronWithOrientation(q, m).ok);
+  // Rotation about the vertical only: b_z and h_z stay mixed.
+  q.clear();
+  m.clear();
+  for (int i = 0; i < 40; ++i) {
+    q.push_back(QuatFromYaw(2.0 * kPi * i / 40.0));
+    m.push_back(QuatToMatrix(q.back()).transpose() * kFieldEarth + kCenter);
+  }
+  EXPECT_FALSE(FitHardIronWithOrientation(q, m).ok);
+  // Fewer than 10 pairs.
+  q.resize(9);
+  m.resize(9);
+  EXPECT_FALSE(FitHardIronWithOrientation(q, m).ok);
+}
+
+TEST(OrientedHardIronTest, SizeMismatchIsAnError) {
+  std::vector<Quat> q(12, Quat::Identity());
+  std::vector<Vec3> m(11, kFieldEarth);
+  EXPECT_THROW(FitHardIronWithOrientation(q, m), Error);
 }
 
 }  // namespace

@@ -442,6 +442,34 @@ TEST(SmootherSimTest, ForcedHardIronAfterALongRest) {
   EXPECT_LT(eval::ScoreOrientation(r.trajectory, c.sim.truth).all.yaw_deg, 0.5);
 }
 
+TEST(SmootherSimTest, ForcedHardIronFromZeroWithLittleRotation) {
+  // The alignment procedure with ±40° instead of ±60°, calibrated, plus an offset of 0.05 F
+  // (about trial 27's phone, 1.6 µT of 46): the readings cover too few directions for the
+  // sphere fit, so the forced estimate starts from zero and has to find the offset from the
+  // field's direction against the tilt. With heading residuals and the magnitude of slow knots
+  // only (before 2026-12-13) it got 0.017–0.030 F of it wrong and yaw 1.2–3.1° (seeds 1–3);
+  // with the full vector (heading-only wrapped) 0.007–0.008 F and 0.17–0.59°. Off: 1.7–4.0°.
+  for (uint64_t seed : {1, 2}) {
+    const sim::SimOutput s = sim::RunScenario(
+        "alignment", seed, {{"scenario", {{"alignment", {{"amplitude_deg", 40.0}}}}}});
+    ImuLog log = s.true_calibration.Apply(s.imu);
+    double F = 0.0;
+    for (int k = 0; k < 100; ++k) F += log.mag.row(k).norm() / 100.0;
+    const Vec3 b = Vec3(0.6, -0.5, 0.62).normalized() * 0.05 * F;
+    log.mag.rowwise() += b.transpose();
+    SmootherParams forced;
+    forced.estimate_hard_iron = true;
+    const SmootherResult on = Smooth(log, forced);
+    const SmootherResult off = Smooth(log, SmootherParams());
+    EXPECT_EQ(on.summary.hard_iron_start, Vec3::Zero()) << "seed " << seed;  // fit refused
+    EXPECT_LT((on.summary.hard_iron - b).norm(), 0.012 * F) << "seed " << seed;
+    const double yaw_on = eval::ScoreOrientation(on.trajectory, s.truth).all.yaw_deg;
+    EXPECT_LT(yaw_on, 1.0) << "seed " << seed;
+    EXPECT_LT(yaw_on, 0.5 * eval::ScoreOrientation(off.trajectory, s.truth).all.yaw_deg)
+        << "seed " << seed;
+  }
+}
+
 TEST(SmootherSimTest, AutomaticHardIronStaysOffOnCalibratedLogs) {
   // The simulator's calibrated logs, including the disturbed E tests whose field at P2 is
   // 1.25–1.65 F: the sphere fit either finds no centre far from zero or is refused.
