@@ -143,9 +143,16 @@ OrientedHardIronFit FitHardIronWithOrientation(const std::vector<Quat>& q_ES,
   Mat6 A = Mat6::Zero();
   Vec6 rhs = Vec6::Zero();
   std::vector<Mat3> Rt(q_ES.size());
+  std::vector<bool> use(q_ES.size(), false);
   OrientedHardIronFit fit;
   for (size_t k = 0; k < q_ES.size(); ++k) {
     if (!mag[k].allFinite() || !q_ES[k].coeffs().allFinite()) continue;
+    const double norm = q_ES[k].norm();
+    if (std::abs(norm - 1.0) > 1e-3) {
+      throw Error("FitHardIronWithOrientation: orientation " + std::to_string(k) +
+                  " is not a unit quaternion (norm " + std::to_string(norm) + ")");
+    }
+    use[k] = true;
     Rt[k] = QuatToMatrix(q_ES[k].normalized()).transpose();
     Eigen::Matrix<double, 3, 6> J;
     J << Rt[k], Mat3::Identity();
@@ -155,16 +162,21 @@ OrientedHardIronFit FitHardIronWithOrientation(const std::vector<Quat>& q_ES,
   }
   if (fit.used < 10) return fit;
   const Eigen::SelfAdjointEigenSolver<Mat6> eig(A);
-  if (!(eig.eigenvalues()[0] > 1e-6 * eig.eigenvalues()[5])) return fit;
-  const Vec6 x = eig.eigenvectors() * (eig.eigenvalues().cwiseInverse().asDiagonal() *
-                                       (eig.eigenvectors().transpose() * rhs));
+  fit.conditioning = eig.eigenvalues()[0] / eig.eigenvalues()[5];
+  if (!(fit.conditioning >= kMinOrientedConditioning)) return fit;
+  const Mat6 A_inv = eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
+                     eig.eigenvectors().transpose();
+  const Vec6 x = A_inv * rhs;
   fit.field_earth = x.head<3>();
   fit.hard_iron = x.tail<3>();
   double ss = 0.0;
   for (size_t k = 0; k < q_ES.size(); ++k) {
-    if (!mag[k].allFinite() || !q_ES[k].coeffs().allFinite()) continue;
-    ss += (mag[k] - Rt[k] * fit.field_earth - fit.hard_iron).squaredNorm();
+    if (use[k]) ss += (mag[k] - Rt[k] * fit.field_earth - fit.hard_iron).squaredNorm();
   }
+  // Residual variance per component with 6 unknowns taken out, through the inverse normal
+  // matrix to the offset's standard error.
+  const double s2 = ss / std::max(1, 3 * fit.used - 6);
+  fit.hard_iron_std = (s2 * A_inv.diagonal().tail<3>()).cwiseSqrt();
   fit.rms_residual = std::sqrt(ss / fit.used);
   fit.ok = true;
   return fit;

@@ -65,17 +65,25 @@ SphereFit FitSphere(const std::vector<Vec3>& points, const SphereFitParams& para
 /// the sensor-frame offset b (R_k the matrix of q_ES at sample k, core/conventions.h). Unlike
 /// the sphere fit it uses the field's direction, so it separates b from h_E as soon as the
 /// orientations are not all alike; it does not trim, so select clean samples.
+/// The normal matrix' smallest eigenvalue over its largest below which the orientations are too
+/// alike to tell b from h_E. For turns of ±φ about each of three orthogonal axes it is
+/// c/(3 − c) with c = 1 − cos φ, so 1e-3 takes about ±4.4°; one orientation, or rotation about a
+/// single axis, gives 0.
+inline constexpr double kMinOrientedConditioning = 1e-3;
+
 struct OrientedHardIronFit {
-  /// false: fewer than 10 pairs, or orientations too alike for b to be told from h_E (the
-  /// normal matrix' smallest eigenvalue below 1e-6 of its largest).
+  /// false: fewer than 10 pairs, or conditioning below kMinOrientedConditioning.
   bool ok = false;
-  Vec3 hard_iron = Vec3::Zero();    ///< b, in the readings' unit
-  Vec3 field_earth = Vec3::Zero();  ///< h_E
-  double rms_residual = 0.0;        ///< |m_k − R_kᵀ h_E − b|, rms over the pairs
-  int used = 0;                     ///< pairs with a finite reading and orientation
+  Vec3 hard_iron = Vec3::Zero();      ///< b, in the readings' unit
+  Vec3 hard_iron_std = Vec3::Zero();  ///< standard error of b per axis (white residuals)
+  Vec3 field_earth = Vec3::Zero();    ///< h_E
+  double rms_residual = 0.0;          ///< |m_k − R_kᵀ h_E − b|, rms over the pairs
+  double conditioning = 0.0;          ///< smallest / largest eigenvalue of the normal matrix
+  int used = 0;                       ///< pairs with a finite reading and orientation
 };
 
-/// Throws mimu::Error when the sizes differ.
+/// Pairs with a non-finite reading or orientation are skipped. Throws mimu::Error when the
+/// sizes differ or a finite orientation is not a unit quaternion (|‖q‖ − 1| > 1e-3).
 OrientedHardIronFit FitHardIronWithOrientation(const std::vector<Quat>& q_ES,
                                                const std::vector<Vec3>& mag);
 

@@ -36,6 +36,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -409,6 +410,11 @@ int Run(int argc, char** argv) {
     if (!hard_iron) break;
     nlohmann::json jhard;
     const std::string path = dir + "/" + hard_iron_trial + ".mat";
+    if (!std::filesystem::exists(path)) {
+      std::cout << "\n--hard-iron: " << path << " not found, skipped\n";
+      jhard_all[hard_iron_trial] = {{"skipped", "not found: " + path}};
+      continue;
+    }
     const mimu::io::BroadTrial trial = mimu::io::ReadBroadMat(path);
     mimu::eval::TextTable h(
         {"hard iron", "total", "heading", "incl.", "hard iron [uT]", "runtime [s]"});
@@ -437,7 +443,8 @@ int Run(int argc, char** argv) {
     // orientation (calib::FitHardIronWithOrientation) over the samples the smoother without it
     // kept, the magnetometer read at the smoother's latency estimate, then subtracted from the
     // log as a calibration and smoothed with the joint estimate off. If even this offset
-    // scores worse than none, no hard-iron estimate from the log can win on this trial.
+    // scores worse than none, no hard-iron estimate from the log can win on this trial. (The
+    // corrected log's run estimates its own latency, as any run of the smoother does.)
     const mimu::MatX3 mag = mimu::smoother::ShiftMagnetometer(trial.imu, off.summary.mag_delay_s);
     std::vector<mimu::Quat> q;
     std::vector<mimu::Vec3> m;
@@ -447,6 +454,13 @@ int Run(int argc, char** argv) {
       m.push_back(mag.row(k).transpose());
     }
     const mimu::calib::OrientedHardIronFit fit = mimu::calib::FitHardIronWithOrientation(q, m);
+    jhard["reference_fit_details"] = {
+        {"ok", fit.ok},
+        {"samples", fit.used},
+        {"rms_residual", fit.rms_residual},
+        {"conditioning", fit.conditioning},
+        {"hard_iron", {fit.hard_iron.x(), fit.hard_iron.y(), fit.hard_iron.z()}},
+        {"hard_iron_std", {fit.hard_iron_std.x(), fit.hard_iron_std.y(), fit.hard_iron_std.z()}}};
     if (fit.ok) {
       mimu::io::BroadTrial corrected = trial;
       corrected.imu.mag.rowwise() -= fit.hard_iron.transpose();

@@ -197,6 +197,57 @@ TEST(OrientedHardIronTest, NoFitWhenTheOrientationsCannotSeparateTheOffset) {
   EXPECT_FALSE(FitHardIronWithOrientation(q, m).ok);
 }
 
+TEST(OrientedHardIronTest, ConditioningOfTurnsAboutThreeAxes) {
+  // Turns of ±φ about x, y and z: the mean rotation is (1 − 2c/3) I with c = 1 − cos φ, so
+  // the normal matrix N [[I, M], [Mᵀ, I]] has eigenvalues N (1 ± (1 − 2c/3)) and conditioning
+  // c / (3 − c) (hand-derived).
+  for (double phi_deg : {2.0, 4.0, 6.0, 20.0}) {
+    std::vector<Quat> q;
+    std::vector<Vec3> m;
+    for (int rep = 0; rep < 2; ++rep) {
+      for (int axis = 0; axis < 3; ++axis) {
+        for (double sign : {1.0, -1.0}) {
+          q.push_back(QuatExp(sign * phi_deg * kDegToRad * Vec3::Unit(axis)));
+          m.push_back(QuatToMatrix(q.back()).transpose() * kFieldEarth + kCenter);
+        }
+      }
+    }
+    const double c = 1.0 - std::cos(phi_deg * kDegToRad);
+    const OrientedHardIronFit f = FitHardIronWithOrientation(q, m);
+    EXPECT_NEAR(f.conditioning, c / (3.0 - c), 1e-9) << phi_deg;
+    EXPECT_EQ(f.ok, c / (3.0 - c) >= kMinOrientedConditioning) << phi_deg;  // 2°, 4° no; 6° yes
+    if (f.ok) {
+      EXPECT_NEAR((f.hard_iron - kCenter).norm(), 0.0, 1e-6) << phi_deg;
+    }
+  }
+}
+
+TEST(OrientedHardIronTest, StandardErrorMatchesTheScatterOverSeeds) {
+  // 20 independent noisy fits: the spread of b about the truth agrees with the reported
+  // standard error (per axis, pooled: ratio within 0.7–1.4 for 60 samples of a chi statistic).
+  double se2 = 0.0, err2 = 0.0;
+  for (uint32_t seed = 10; seed < 30; ++seed) {
+    std::vector<Quat> q;
+    std::vector<Vec3> m;
+    OrientedReadings(200, 0.5, seed, &q, &m);
+    const OrientedHardIronFit f = FitHardIronWithOrientation(q, m);
+    ASSERT_TRUE(f.ok);
+    se2 += f.hard_iron_std.squaredNorm();
+    err2 += (f.hard_iron - kCenter).squaredNorm();
+  }
+  const double ratio = std::sqrt(err2 / se2);  // measured when written: 0.90
+  EXPECT_GT(ratio, 0.7);
+  EXPECT_LT(ratio, 1.4);
+}
+
+TEST(OrientedHardIronTest, NonUnitOrientationIsAnError) {
+  std::vector<Quat> q;
+  std::vector<Vec3> m;
+  OrientedReadings(20, 0.0, 8, &q, &m);
+  q[5].coeffs().setZero();
+  EXPECT_THROW(FitHardIronWithOrientation(q, m), Error);
+}
+
 TEST(OrientedHardIronTest, SizeMismatchIsAnError) {
   std::vector<Quat> q(12, Quat::Identity());
   std::vector<Vec3> m(11, kFieldEarth);

@@ -447,7 +447,8 @@ TEST(SmootherSimTest, ForcedHardIronFromZeroWithLittleRotation) {
   // (about trial 27's phone, 1.6 µT of 46): the readings cover too few directions for the
   // sphere fit, so the forced estimate starts from zero and has to find the offset from the
   // field's direction against the tilt. With heading residuals and the magnitude of slow knots
-  // only (before 2026-12-13) it got 0.017–0.030 F of it wrong and yaw 1.2–3.1° (seeds 1–3);
+  // only (before 2026-12-13) it got 0.017–0.030 F of it wrong and yaw 1.2–3.1° (measured on
+  // seeds 1–3; the test runs 1 and 2);
   // with the full vector (heading-only wrapped) 0.007–0.008 F and 0.17–0.59°. Off: 1.7–4.0°.
   for (uint64_t seed : {1, 2}) {
     const sim::SimOutput s = sim::RunScenario(
