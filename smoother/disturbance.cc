@@ -77,10 +77,20 @@ std::vector<bool> DetectMagDisturbance(const std::vector<double>& t,
 
 namespace internal {
 
+Mat3 State::SoftIron() const { return SoftIronCorrection(soft_iron); }
+
+Vec3 State::KnotMag(const KnotInterval& k, int i) const {
+  if (knot_seg[i] >= 0) return k.mag_mean - k.mag_rot_mean * HardIronAtV(i);
+  const Mat3 A = SoftIron();
+  const Eigen::Map<const Eigen::Matrix<double, 9, 1>> vecA_colmajor(A.data());
+  // A is symmetric, so its column-major and row-major vectorisations agree.
+  return k.mag_outer_mean * vecA_colmajor - k.mag_rot_mean * (A * HardIron());
+}
+
 KnotField ComputeKnotField(const std::vector<KnotInterval>& iv, const State& st) {
   KnotField f;
   for (size_t i = 0; i < iv.size(); ++i) {
-    const Vec3 mS = iv[i].mag_mean - iv[i].mag_rot_mean * st.HardIronAtV(static_cast<int>(i));
+    const Vec3 mS = st.KnotMag(iv[i], static_cast<int>(i));
     const Vec3 mE = st.Q(static_cast<int>(i)) * mS;
     const double nrm = mS.norm();
     f.norm.push_back(nrm);

@@ -9,6 +9,7 @@
 //   f   2   reference field [magnitude, dip (rad)]: h_E = F [0, cos dip, −sin dip] (magnetic
 //           north along +y fixes the heading gauge; declination is absorbed in the heading)
 //   hi  3   magnetometer hard iron in the (calibrated) sensor frame
+//   si  5   magnetometer soft iron, trace-free symmetric correction (SoftIronCorrection)
 //   ba  3   accelerometer bias, m/s²
 // Every functor stores its measurement and scalar sqrt-information; Create() hides the block
 // sizes (style of Ceres' examples/slam/pose_graph_3d).
@@ -25,6 +26,7 @@
 
 #include "core/conventions.h"
 #include "smoother/preintegration.h"
+#include "smoother/state.h"
 
 namespace mimu::smoother {
 
@@ -157,13 +159,19 @@ struct MagFullFactor {
     const Eigen::Map<const QuatT<T>> q(q_p);
     const Eigen::Map<const Vec3T<T>> hi(hi_p);
     const Vec3T<T> mS = m.cast<T>() - D.cast<T>() * hi;
-    const Vec3T<T> mE = q * mS;
+    FieldResidual(q, mS, f_p, sqrt_info, r_p);
+    return true;
+  }
+
+  /// r = sqrt_info (q m_S − F [0, cos δ, −sin δ]), f = [F, δ].
+  template <typename T>
+  static void FieldResidual(const Eigen::Map<const QuatT<T>>& q, const Vec3T<T>& mS, const T* f_p,
+                            double sqrt_info, T* r_p) {
     using std::cos;
     using std::sin;
     const Vec3T<T> h(T(0), f_p[0] * cos(f_p[1]), -f_p[0] * sin(f_p[1]));
     Eigen::Map<Vec3T<T>> r(r_p);
-    r = T(sqrt_info) * (mE - h);
-    return true;
+    r = T(sqrt_info) * (q * mS - h);
   }
 
   static ceres::CostFunction* Create(const KnotInterval& k, double sqrt_info) {
@@ -172,6 +180,36 @@ struct MagFullFactor {
   }
 
   const Vec3 m;
+  const Mat3 D;
+  const double sqrt_info;
+};
+
+/// Magnetometer, full vector with a joint soft iron: the knot-frame mean of A (m_k − b),
+///   m̄_A = mean ΔR_k A m_k − D̄ A b = M vec(A) − D̄ A b   (M = mag_outer_mean),
+/// against h_E as in MagFullFactor. Blocks q (4), f (2), hi (3), si (5).
+struct MagFullSoftFactor {
+  MagFullSoftFactor(const KnotInterval& k, double sqrt_info)
+      : M(k.mag_outer_mean), D(k.mag_rot_mean), sqrt_info(sqrt_info) {}
+
+  template <typename T>
+  bool operator()(const T* q_p, const T* f_p, const T* hi_p, const T* si_p, T* r_p) const {
+    const Eigen::Map<const QuatT<T>> q(q_p);
+    const Eigen::Map<const Vec3T<T>> hi(hi_p);
+    const Eigen::Matrix<T, 3, 3> A = internal::SoftIronCorrection(si_p);
+    Eigen::Matrix<T, 9, 1> vecA;
+    for (int j = 0; j < 3; ++j)
+      for (int l = 0; l < 3; ++l) vecA[3 * j + l] = A(j, l);
+    const Vec3T<T> mS = M.cast<T>() * vecA - D.cast<T>() * (A * hi);
+    MagFullFactor::FieldResidual(q, mS, f_p, sqrt_info, r_p);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const KnotInterval& k, double sqrt_info) {
+    return new ceres::AutoDiffCostFunction<MagFullSoftFactor, 3, 4, 2, 3, 5>(
+        new MagFullSoftFactor(k, sqrt_info));
+  }
+
+  const Eigen::Matrix<double, 3, 9> M;
   const Mat3 D;
   const double sqrt_info;
 };

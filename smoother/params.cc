@@ -35,6 +35,8 @@ std::vector<std::pair<const char*, Field>> Fields(SmootherParams& p) {
       {"mag_cauchy", &p.mag_cauchy},
       {"estimate_hard_iron", &p.estimate_hard_iron},
       {"mag_hard_iron_prior_rel", &p.mag_hard_iron_prior_rel},
+      {"estimate_soft_iron", &p.estimate_soft_iron},
+      {"mag_soft_iron_prior_sigma", &p.mag_soft_iron_prior_sigma},
       {"mag_auto_hard_iron_rel", &p.mag_auto_hard_iron_rel},
       {"mag_hard_iron_min_coverage", &p.mag_hard_iron_min_coverage},
       {"mag_segment_hard_iron", &p.mag_segment_hard_iron},
@@ -97,6 +99,7 @@ void SmootherParams::Validate(const std::string& source) const {
       {"mag_delay_max_s", p.mag_delay_max_s},
       {"mag_cauchy", p.mag_cauchy},
       {"mag_hard_iron_prior_rel", p.mag_hard_iron_prior_rel},
+      {"mag_soft_iron_prior_sigma", p.mag_soft_iron_prior_sigma},
       {"mag_segment_fit_rel", p.mag_segment_fit_rel},
       {"mag_norm_threshold_rel", p.mag_norm_threshold_rel},
       {"mag_dip_threshold_deg", p.mag_dip_threshold_deg},
@@ -182,6 +185,10 @@ nlohmann::json SmootherSummary::ToJson() const {
   j["hard_iron_estimated"] = hard_iron_estimated;
   j["hard_iron_start"] = {hard_iron_start.x(), hard_iron_start.y(), hard_iron_start.z()};
   j["hard_iron_auto"] = hard_iron_auto;
+  j["soft_iron"] = {{soft_iron(0, 0), soft_iron(0, 1), soft_iron(0, 2)},
+                    {soft_iron(1, 0), soft_iron(1, 1), soft_iron(1, 2)},
+                    {soft_iron(2, 0), soft_iron(2, 1), soft_iron(2, 2)}};
+  j["soft_iron_estimated"] = soft_iron_estimated;
   j["mag_direction_coverage"] = mag_direction_coverage;
   j["acc_bias"] = {acc_bias.x(), acc_bias.y(), acc_bias.z()};
   j["gyr_scale"] = {{gyr_scale(0, 0), gyr_scale(0, 1), gyr_scale(0, 2)},

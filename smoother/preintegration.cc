@@ -50,8 +50,11 @@ KnotInterval Preintegrate(const ImuLog& log, int s0, int s1, const Vec3& bias_li
     dv_var += acc_var_rate * dts;
     if (has_mag) {
       const Mat3 R = dq.toRotationMatrix();
-      k.mag_mean += R * log.mag.row(s).transpose();
+      const Vec3 m = log.mag.row(s).transpose();
+      k.mag_mean += R * m;
       k.mag_rot_mean += R;
+      for (int j = 0; j < 3; ++j)
+        k.mag_outer_mean.block<3, 3>(0, 3 * j) += R.col(j) * m.transpose();
     }
   }
   const double n = static_cast<double>(s1 - s0);
@@ -62,6 +65,7 @@ KnotInterval Preintegrate(const ImuLog& log, int s0, int s1, const Vec3& bias_li
   if (has_mag) {
     k.mag_mean /= n;
     k.mag_rot_mean /= n;
+    k.mag_outer_mean /= n;
   }
   return k;
 }

@@ -45,6 +45,9 @@ struct KnotInterval {
   /// mean ΔR_{s0,k} (the latter maps a sensor-frame hard iron into the mean).
   Vec3 mag_mean = Vec3::Zero();
   Mat3 mag_rot_mean = Mat3::Zero();
+  /// mean ΔR_{s0,k} A m_k for any 3x3 A is mag_outer_mean · vec(A), vec row-major: column
+  /// 3j + l is mean ΔR_{s0,k}[:, j] m_k[l] (for a jointly estimated soft iron).
+  Eigen::Matrix<double, 3, 9> mag_outer_mean = Eigen::Matrix<double, 3, 9>::Zero();
 };
 
 /// Integrates samples s0+1 .. s1 of `log` (gyro with bias `bias_lin` removed).

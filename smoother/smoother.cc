@@ -4,6 +4,7 @@
 #include "smoother/smoother.h"
 
 #include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
 #include <glog/logging.h>
 
 #include <algorithm>
@@ -86,16 +87,18 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   Vec3 hard_iron_start = Vec3::Zero();
   bool hard_iron_auto = false;
   const bool want_mag = p.mag_mode != MagMode::kOff && log_in.has_mag();
-  if (want_mag && (p.estimate_hard_iron || p.mag_auto_hard_iron_rel > 0.0)) {
+  // A joint soft iron implies the joint hard iron.
+  const bool force_hard_iron = p.estimate_hard_iron || p.estimate_soft_iron;
+  if (want_mag && (force_hard_iron || p.mag_auto_hard_iron_rel > 0.0)) {
     const calib::SphereFit fit = calib::FitSphere(ThinnedByDirection(log_in.mag, 5000));
     // For the automatic switch the fit must hold nearly all readings (90 %) and at least a
     // fifth of them more than the zero-centred sphere does: a calibrated log with a magnet
     // attached for a while gives a compromise between its two spheres, which holds fewer.
     const bool off_centre =
         fit.ok && fit.kept >= 0.9 * fit.finite && fit.kept - fit.kept_at_zero >= 0.2 * fit.finite;
-    hard_iron_auto = !p.estimate_hard_iron && p.mag_auto_hard_iron_rel > 0.0 && off_centre &&
+    hard_iron_auto = !force_hard_iron && p.mag_auto_hard_iron_rel > 0.0 && off_centre &&
                      fit.center.norm() > p.mag_auto_hard_iron_rel * fit.radius;
-    if ((p.estimate_hard_iron && fit.ok) || hard_iron_auto) hard_iron_start = fit.center;
+    if ((force_hard_iron && fit.ok) || hard_iron_auto) hard_iron_start = fit.center;
   }
   // Magnetometer latency (smoother/mag_delay.h): read the magnetometer at the gyro's time.
   MagDelayEstimate delay;
@@ -259,7 +262,8 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   // Joint hard iron: forced by estimate_hard_iron, or switched on after the first solve when
   // the clean moving knots cover enough field directions in the sensor frame to separate a
   // hard iron from heading and spatial field changes (mag_hard_iron_min_coverage).
-  bool hard_iron_on = p.estimate_hard_iron || hard_iron_auto;
+  bool hard_iron_on = force_hard_iron || hard_iron_auto;
+  const bool soft_iron_on = p.estimate_soft_iron && use_mag;
   double mag_coverage = 0.0;
   for (int it = 0; it < outer; ++it) {
     if (it > 0) preintegrate_all();  // relinearise the gyro at the current bias
@@ -319,13 +323,18 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
     int n_mag = 0;
     if (use_mag) {
       problem.AddParameterBlock(st.hard_iron, 3);
+      problem.AddParameterBlock(st.soft_iron, 5);
       problem.AddParameterBlock(st.field, 2);
       // The magnetometer noise averages over the samples a knot spans.
       const double mag_info = std::sqrt(static_cast<double>(interval)) / mag_sigma;
       for (int i = 0; i < ni; ++i) {
         if (mag_bad[i]) continue;
         ++n_mag;
-        if (p.mag_mode == MagMode::kFull) {
+        if (p.mag_mode == MagMode::kFull && soft_iron_on && st.knot_seg[i] < 0) {
+          problem.AddResidualBlock(MagFullSoftFactor::Create(iv[i], mag_info),
+                                   new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field,
+                                   st.hard_iron, st.soft_iron);
+        } else if (p.mag_mode == MagMode::kFull) {
           problem.AddResidualBlock(MagFullFactor::Create(iv[i], mag_info),
                                    new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field,
                                    st.hard_iron);
@@ -341,9 +350,16 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
             // Heading residuals plus the magnitude (sphere-fit) residual of slow knots, which
             // this replaced, leave the hard iron to trade against heading: forced on BROAD's 14
             // files, mean total 2.28° then, 1.54° now; phone trial 27 4.61° then, 2.12° now.
-            problem.AddResidualBlock(
-                new HeadingOnlyJacobian(MagFullFactor::Create(iv[i], mag_info * soft)),
-                new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field, st.hard_iron);
+            if (soft_iron_on) {
+              problem.AddResidualBlock(
+                  new HeadingOnlyJacobian(MagFullSoftFactor::Create(iv[i], mag_info * soft)),
+                  new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field, st.hard_iron,
+                  st.soft_iron);
+            } else {
+              problem.AddResidualBlock(
+                  new HeadingOnlyJacobian(MagFullFactor::Create(iv[i], mag_info * soft)),
+                  new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field, st.hard_iron);
+            }
             continue;
           }
           problem.AddResidualBlock(
@@ -370,6 +386,14 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
             st.hard_iron);
       } else {
         problem.SetParameterBlockConstant(st.hard_iron);
+      }
+      if (soft_iron_on && n_mag > 0) {
+        const Eigen::Matrix<double, 5, 5> info =
+            Eigen::Matrix<double, 5, 5>::Identity() / p.mag_soft_iron_prior_sigma;
+        problem.AddResidualBlock(new ceres::NormalPrior(info, Eigen::Matrix<double, 5, 1>::Zero()),
+                                 nullptr, st.soft_iron);
+      } else {
+        problem.SetParameterBlockConstant(st.soft_iron);
       }
       const bool field_free =
           p.mag_mode == MagMode::kFull || (hard_iron_on && p.mag_mode != MagMode::kOff);
@@ -437,12 +461,11 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
         dw.push_back(kf.dip[i]);
       }
       const double heading_ref = Median(hw);
-      if (!p.estimate_hard_iron && !hard_iron_auto && p.mag_hard_iron_min_coverage > 0.0 &&
-          it == 0) {
+      if (!force_hard_iron && !hard_iron_auto && p.mag_hard_iron_min_coverage > 0.0 && it == 0) {
         std::vector<Vec3> dirs;
         for (int i = 0; i < ni; ++i) {
           if (mag_bad[i] || rest[knots[i]]) continue;
-          dirs.push_back((iv[i].mag_mean - iv[i].mag_rot_mean * st.HardIronAtV(i)).normalized());
+          dirs.push_back(st.KnotMag(iv[i], i).normalized());
         }
         const int count = static_cast<int>(dirs.size());
         mag_coverage = calib::DirectionCoverage(dirs);
@@ -508,6 +531,8 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   summary.hard_iron_estimated = hard_iron_on;
   summary.hard_iron_start = hard_iron_start;
   summary.hard_iron_auto = hard_iron_auto;
+  summary.soft_iron = st.SoftIron();
+  summary.soft_iron_estimated = soft_iron_on;
   summary.mag_direction_coverage = mag_coverage;
   summary.acc_bias = st.AccBias();
   summary.gyr_scale = scale;

@@ -12,6 +12,16 @@
 
 namespace mimu::smoother::internal {
 
+/// Soft iron as a correction A = I + S of the readings, S symmetric and trace-free in 5 entries
+/// s = [S_xx, S_yy, S_xy, S_xz, S_yz], S_zz = −S_xx − S_yy: an isotropic scale is the field
+/// magnitude's, which is estimated anyway, and only directions matter for orientation.
+template <typename T>
+Eigen::Matrix<T, 3, 3> SoftIronCorrection(const T* s) {
+  Eigen::Matrix<T, 3, 3> A;
+  A << T(1) + s[0], s[2], s[3], s[2], T(1) + s[1], s[4], s[3], s[4], T(1) - s[0] - s[1];
+  return A;
+}
+
 /// The optimisation state, in Ceres' raw-array layout. Quaternions are Eigen order
 /// [x, y, z, w] (the EigenQuaternionManifold's), not the file order.
 struct State {
@@ -20,6 +30,7 @@ struct State {
   std::vector<double> b;  // 3 per bias segment
   double field[2] = {0.0, 0.0};
   double hard_iron[3] = {0.0, 0.0, 0.0};
+  double soft_iron[5] = {0.0, 0.0, 0.0, 0.0, 0.0};  ///< SoftIronCorrection
   double acc_bias[3] = {0.0, 0.0, 0.0};
   double gyr_scale[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};  ///< S, row-major: ω_corr = ω + S ω − b
   /// Hard iron of each compensated disturbance segment (3 per segment), and the segment of
@@ -51,6 +62,11 @@ struct State {
     const double* h = &seg_hi[3 * knot_seg[i]];
     return Vec3(h[0], h[1], h[2]);
   }
+  /// A = I + S of the joint soft iron (identity unless estimated).
+  Mat3 SoftIron() const;
+  /// The corrected knot-frame mean field of interval i: mean ΔR_k A (m_k − b) with the global
+  /// hard iron and soft iron, or m̄ − D̄ b_seg inside a compensated segment (no soft iron).
+  Vec3 KnotMag(const KnotInterval& k, int i) const;
 };
 
 /// Per-knot magnetometer quantities of the current solution, for disturbance detection.

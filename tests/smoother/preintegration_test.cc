@@ -202,5 +202,29 @@ TEST(SmootherPreintegrationTest, MagMeanOfAConstantFieldIsTheFieldInTheFirstKnot
   EXPECT_LT((kc.mag_mean - clean.q[s0].conjugate() * kFieldEnu).norm(), 1e-9 * kFieldEnu.norm());
 }
 
+TEST(SmootherPreintegrationTest, MagOuterMeanAppliesAnyMatrixBeforeTheRotation) {
+  // A sensor whose readings are distorted, m_k = D (R_k^T h_E) + b: the soft-iron correction
+  // A = D⁻¹ applied through mag_outer_mean (mean ΔR_{s0,k} A m_k = M vec(A), row-major) and
+  // the hard iron through mag_rot_mean give back R_{s0}^T h_E exactly.
+  Mat3 D;
+  D << 1.06, 0.02, -0.03, 0.02, 0.95, 0.01, -0.03, 0.01, 1.01;
+  RotatingLog r = MakeRotatingLog(80, kStart, kBias, kFieldEnu, Vec3::Zero(), 4);
+  for (int k = 0; k < r.log.size(); ++k) {
+    r.log.mag.row(k) = (D * r.log.mag.row(k).transpose() + kHardIron).transpose();
+  }
+  const int s0 = 5, s1 = 60;
+  const KnotInterval k = Preintegrate(r.log, s0, s1, kBias, {});
+  const Mat3 A = D.inverse();
+  Eigen::Matrix<double, 9, 1> vecA;
+  for (int j = 0; j < 3; ++j)
+    for (int l = 0; l < 3; ++l) vecA[3 * j + l] = A(j, l);
+  const Vec3 corrected = k.mag_outer_mean * vecA - k.mag_rot_mean * (A * kHardIron);
+  EXPECT_LT((corrected - r.q[s0].conjugate() * kFieldEnu).norm(), 1e-9 * kFieldEnu.norm());
+  // Against the direct sum for the identity: M vec(I) is mag_mean.
+  Eigen::Matrix<double, 9, 1> vecI;
+  vecI << 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  EXPECT_LT((k.mag_outer_mean * vecI - k.mag_mean).norm(), 1e-12 * k.mag_mean.norm());
+}
+
 }  // namespace
 }  // namespace mimu::smoother

@@ -471,6 +471,42 @@ TEST(SmootherSimTest, ForcedHardIronFromZeroWithLittleRotation) {
   }
 }
 
+TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
+  // Test A calibrated with the simulator's true calibration except its soft iron (the sensor
+  // model's ellipsoid, scale std 5 %, off-diagonal 2 %), so the log reads
+  // m = (R A_true Rᵀ)⁻¹ m_true with R the magnetometer-to-IMU rotation. estimate_soft_iron must
+  // recover that correction up to its isotropic scale (trace 3) and yaw must come back to the
+  // clean log's, without touching roll and pitch (heading-only). Measured when written, seeds
+  // 1–3: yaw 0.94 / 0.76 / 0.89° uncorrected, hard iron alone 0.36 / 2.01 / 1.64°, with the soft
+  // iron 0.085 / 0.113 / 0.076° (clean log 0.079 / 0.063 / 0.039°); correction error at most
+  // 0.0024 against a distortion of 0.033–0.041.
+  for (uint64_t seed : {1, 2}) {
+    const sim::SimOutput s = sim::RunScenario("A", seed);
+    Calibration cal = s.true_calibration;
+    cal.mag_soft_iron.setIdentity();
+    const ImuLog log = cal.Apply(s.imu);
+    const Mat3 R = s.true_calibration.q_imu_mag.toRotationMatrix();
+    Mat3 expected = R * s.true_calibration.mag_soft_iron * R.transpose();
+    expected *= 3.0 / expected.trace();
+    ASSERT_GT((expected - Mat3::Identity()).cwiseAbs().maxCoeff(), 0.02);  // a real distortion
+    SmootherParams soft;
+    soft.estimate_soft_iron = true;
+    const SmootherResult on = Smooth(log, soft);
+    const SmootherResult off = Smooth(log, SmootherParams());
+    EXPECT_TRUE(on.summary.soft_iron_estimated);
+    EXPECT_TRUE(on.summary.hard_iron_estimated);  // implied
+    EXPECT_LT((on.summary.soft_iron - expected).cwiseAbs().maxCoeff(), 0.005) << "seed " << seed;
+    const eval::OrientationMetrics m_on = eval::ScoreOrientation(on.trajectory, s.truth);
+    const eval::OrientationMetrics m_off = eval::ScoreOrientation(off.trajectory, s.truth);
+    EXPECT_LT(m_on.all.yaw_deg, 0.2) << "seed " << seed;
+    EXPECT_LT(m_on.all.yaw_deg, 0.25 * m_off.all.yaw_deg) << "seed " << seed;
+    EXPECT_NEAR(m_on.all.roll_deg, m_off.all.roll_deg, 0.01) << "seed " << seed;
+    EXPECT_NEAR(m_on.all.pitch_deg, m_off.all.pitch_deg, 0.01) << "seed " << seed;
+    EXPECT_FALSE(off.summary.soft_iron_estimated);
+    EXPECT_EQ(off.summary.soft_iron, Mat3::Identity());
+  }
+}
+
 TEST(SmootherSimTest, AutomaticHardIronStaysOffOnCalibratedLogs) {
   // The simulator's calibrated logs, including the disturbed E tests whose field at P2 is
   // 1.25–1.65 F: the sphere fit either finds no centre far from zero or is refused.
