@@ -263,8 +263,21 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   // the clean moving knots cover enough field directions in the sensor frame to separate a
   // hard iron from heading and spatial field changes (mag_hard_iron_min_coverage).
   bool hard_iron_on = force_hard_iron || hard_iron_auto;
-  const bool soft_iron_on = p.estimate_soft_iron && use_mag;
   double mag_coverage = 0.0;
+  // Joint soft iron: asked for by estimate_soft_iron, on only when the knots that are clean by
+  // magnitude and not at rest cover enough field directions in the sensor frame
+  // (mag_soft_iron_min_coverage; orientation-free, so decided before the first solve): on a
+  // static or barely rotating log its 5 parameters would absorb a slow disturbance (simulated
+  // test D: yaw 0.02° → 7–9° unguarded, found in review).
+  bool soft_iron_on = false;
+  if (use_mag && p.estimate_soft_iron) {
+    std::vector<Vec3> dirs;
+    for (int i = 0; i < ni; ++i) {
+      if (!mag_bad[i] && !rest[knots[i]]) dirs.push_back(st.KnotMag(iv[i], i).normalized());
+    }
+    mag_coverage = calib::DirectionCoverage(dirs);
+    soft_iron_on = mag_coverage >= p.mag_soft_iron_min_coverage;
+  }
   for (int it = 0; it < outer; ++it) {
     if (it > 0) preintegrate_all();  // relinearise the gyro at the current bias
     ceres::Problem::Options popts;
@@ -528,7 +541,7 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   summary.field_magnitude = use_mag ? st.field[0] : 0.0;
   summary.dip_deg = use_mag ? st.field[1] * kRadToDeg : 0.0;
   summary.hard_iron = st.HardIron();
-  summary.hard_iron_estimated = hard_iron_on;
+  summary.hard_iron_estimated = hard_iron_on && use_mag;
   summary.hard_iron_start = hard_iron_start;
   summary.hard_iron_auto = hard_iron_auto;
   summary.soft_iron = st.SoftIron();

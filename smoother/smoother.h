@@ -110,13 +110,18 @@ struct SmootherParams {
   double mag_hard_iron_prior_rel = 0.05;
   /// With the joint hard iron (and implying it), also a soft iron: the readings corrected as
   /// A (m − b) with A = I + S, S symmetric and trace-free (its isotropic part is the field
-  /// magnitude's), prior std mag_soft_iron_prior_sigma per entry of S around zero. Not applied
-  /// inside compensated segments (mag_segment_hard_iron). Default off: forced on BROAD's 14
-  /// files the mean total is 1.16° (1.22° off; phone trial 27 6.2° → 1.7°), but 5 trials get
-  /// worse than offline VQF + 0.3° (translation trials 11, 14, 16, 18 and attached magnet 35),
-  /// and the attached magnets 33 and 35 go from 0.97° to 1.6–1.8°.
+  /// magnitude's), prior std mag_soft_iron_prior_sigma on each of its 5 parameters (S_xx, S_yy,
+  /// S_xy, S_xz, S_yz) around zero. Switched on only when the field directions (sensor frame)
+  /// of the knots that pass the magnitude test and are not at rest cover the sphere to at least
+  /// mag_soft_iron_min_coverage (calib::DirectionCoverage; 1/3 uniform, 0 for one axis): on a
+  /// static or barely rotating log the soft iron absorbs slow disturbances instead (simulated
+  /// test D forced without the check: yaw 0.02° → 7–9°). Not applied inside compensated segments
+  /// (mag_segment_hard_iron). Default off: forced on BROAD's 14 files it switches on for 6
+  /// (02, 05, 09, 29, 31, 33; coverage 0.05–0.14, the translation and phone trials ≤ 0.005), and
+  /// the mean total is 1.51° (1.54° with the hard iron alone, 1.22° with neither).
   bool estimate_soft_iron = false;
   double mag_soft_iron_prior_sigma = 0.05;
+  double mag_soft_iron_min_coverage = 0.05;
   /// Opt-in automatic switch (default 0 = off): unforced, the joint hard iron is switched on
   /// when the sphere fit of the readings is trustworthy (calib::SphereFitParams: coverage, at
   /// least half the readings kept), holds 90 % of the readings and a fifth of them more than
@@ -244,10 +249,11 @@ struct SmootherSummary {
   Vec3 hard_iron_start = Vec3::Zero();
   /// The joint hard iron was switched on by mag_auto_hard_iron_rel (not forced).
   bool hard_iron_auto = false;
-  /// The soft-iron correction A applied as A (m − b) (identity unless estimate_soft_iron).
+  /// The soft-iron correction A applied as A (m − b) (identity unless estimate_soft_iron and the
+  /// coverage check switched it on).
   Mat3 soft_iron = Mat3::Identity();
   bool soft_iron_estimated = false;
-  double mag_direction_coverage = 0.0;  ///< see mag_hard_iron_min_coverage
+  double mag_direction_coverage = 0.0;  ///< see mag_hard_iron_min_coverage, ..._soft_iron_...
   Vec3 acc_bias = Vec3::Zero();
   Mat3 gyr_scale = Mat3::Zero();     ///< estimated S (zero unless gyr_scale_prior_sigma > 0)
   double mag_delay_s = 0.0;          ///< magnetometer latency compensated, s

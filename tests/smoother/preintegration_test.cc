@@ -203,11 +203,12 @@ TEST(SmootherPreintegrationTest, MagMeanOfAConstantFieldIsTheFieldInTheFirstKnot
 }
 
 TEST(SmootherPreintegrationTest, MagOuterMeanAppliesAnyMatrixBeforeTheRotation) {
-  // A sensor whose readings are distorted, m_k = D (R_k^T h_E) + b: the soft-iron correction
-  // A = D⁻¹ applied through mag_outer_mean (mean ΔR_{s0,k} A m_k = M vec(A), row-major) and
-  // the hard iron through mag_rot_mean give back R_{s0}^T h_E exactly.
+  // A sensor whose readings are distorted, m_k = D (R_k^T h_E) + b: the correction A = D⁻¹
+  // applied through mag_outer_mean (mean ΔR_{s0,k} A m_k = M vec(A), row-major) and the hard
+  // iron through mag_rot_mean give back R_{s0}^T h_E exactly. D is not symmetric, so a
+  // transposed M or a column-major vec(A) would fail.
   Mat3 D;
-  D << 1.06, 0.02, -0.03, 0.02, 0.95, 0.01, -0.03, 0.01, 1.01;
+  D << 1.06, 0.05, -0.03, -0.02, 0.95, 0.04, 0.03, -0.01, 1.01;
   RotatingLog r = MakeRotatingLog(80, kStart, kBias, kFieldEnu, Vec3::Zero(), 4);
   for (int k = 0; k < r.log.size(); ++k) {
     r.log.mag.row(k) = (D * r.log.mag.row(k).transpose() + kHardIron).transpose();

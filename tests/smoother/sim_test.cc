@@ -494,7 +494,8 @@ TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
     const SmootherResult on = Smooth(log, soft);
     const SmootherResult off = Smooth(log, SmootherParams());
     EXPECT_TRUE(on.summary.soft_iron_estimated);
-    EXPECT_TRUE(on.summary.hard_iron_estimated);  // implied
+    EXPECT_GT(on.summary.mag_direction_coverage, 0.05);  // test A rotates in all directions
+    EXPECT_TRUE(on.summary.hard_iron_estimated);         // implied
     EXPECT_LT((on.summary.soft_iron - expected).cwiseAbs().maxCoeff(), 0.005) << "seed " << seed;
     const eval::OrientationMetrics m_on = eval::ScoreOrientation(on.trajectory, s.truth);
     const eval::OrientationMetrics m_off = eval::ScoreOrientation(off.trajectory, s.truth);
@@ -504,6 +505,25 @@ TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
     EXPECT_NEAR(m_on.all.pitch_deg, m_off.all.pitch_deg, 0.01) << "seed " << seed;
     EXPECT_FALSE(off.summary.soft_iron_estimated);
     EXPECT_EQ(off.summary.soft_iron, Mat3::Identity());
+  }
+}
+
+TEST(SmootherSimTest, SoftIronStaysOffWithoutRotation) {
+  // Test D (a static sensor, an iron object brought near): the clean knots cover no field
+  // directions, so estimate_soft_iron must not switch the soft iron on; unguarded its 5
+  // parameters absorbed the disturbance and yaw went from 0.01–0.02° to 6.9–8.6° (seeds 1–3,
+  // found in review).
+  for (uint64_t seed : {1, 2}) {
+    const SimRun& plain = Smoothed("D", seed);
+    const SimRun& r = Smoothed("D", seed, {{"estimate_soft_iron", true}});
+    EXPECT_FALSE(r.result.summary.soft_iron_estimated) << "seed " << seed;
+    EXPECT_EQ(r.result.summary.soft_iron, Mat3::Identity()) << "seed " << seed;
+    EXPECT_LT(r.result.summary.mag_direction_coverage, 0.05) << "seed " << seed;
+    const double yaw = eval::ScoreOrientation(r.result.trajectory, r.sim.truth).all.yaw_deg;
+    EXPECT_LT(yaw, 0.1) << "seed " << seed;
+    EXPECT_LT(yaw,
+              eval::ScoreOrientation(plain.result.trajectory, plain.sim.truth).all.yaw_deg + 0.02)
+        << "seed " << seed;
   }
 }
 
