@@ -348,9 +348,11 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
                                    new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field,
                                    st.hard_iron, st.soft_iron);
         } else if (p.mag_mode == MagMode::kFull) {
+          // A compensated segment's knots with their own hard iron (with the global one, a
+          // re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
           problem.AddResidualBlock(MagFullFactor::Create(iv[i], mag_info),
                                    new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field,
-                                   st.hard_iron);
+                                   st.HardIronAt(i));
         } else {
           const double horiz = F_ref * std::cos(dip_ref);
           // Soft rejection below the threshold: a knot whose field deviates by a fraction s of

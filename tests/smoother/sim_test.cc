@@ -403,6 +403,12 @@ TEST(SmootherSimTest, MagnetAttachedForAWhileIsASegmentNotAnUncalibratedSensor) 
   }
   EXPECT_GT(in, 0.9 * n_in);  // measured when written: all of it
   EXPECT_EQ(out, 0);
+  // The same in full-vector mode: the compensated knots must use their segment's hard iron
+  // (with the global one, yaw was 9.2–12.4° on seeds 1–3; now 0.04–0.08°).
+  seg.mag_mode = MagMode::kFull;
+  const SmootherResult full = Smooth(log, seg);
+  EXPECT_GT(full.trajectory.extra.Find("mag_compensated")->mean(), 0.3);
+  EXPECT_LT(eval::ScoreOrientation(full.trajectory, s.truth).all.yaw_deg, 0.5);
 }
 
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
