@@ -84,10 +84,7 @@ Vec3 State::KnotMag(const KnotInterval& k, int i) const {
       std::all_of(soft_iron, soft_iron + 5, [](double x) { return x == 0.0; });
   // Without a soft iron, the same sums as before it existed (M vec(I) is mag_mean up to rounding).
   if (knot_seg[i] >= 0 || no_soft_iron) return k.mag_mean - k.mag_rot_mean * HardIronAtV(i);
-  const Mat3 A = SoftIron();
-  const Eigen::Map<const Eigen::Matrix<double, 9, 1>> vecA_colmajor(A.data());
-  // A is symmetric, so its column-major and row-major vectorisations agree.
-  return k.mag_outer_mean * vecA_colmajor - k.mag_rot_mean * (A * HardIron());
+  return SoftIronKnotMean<double>(k.mag_outer_mean, k.mag_rot_mean, SoftIron(), HardIron());
 }
 
 KnotField ComputeKnotField(const std::vector<KnotInterval>& iv, const State& st) {

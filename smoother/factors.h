@@ -195,11 +195,7 @@ struct MagFullSoftFactor {
   bool operator()(const T* q_p, const T* f_p, const T* hi_p, const T* si_p, T* r_p) const {
     const Eigen::Map<const QuatT<T>> q(q_p);
     const Eigen::Map<const Vec3T<T>> hi(hi_p);
-    const Eigen::Matrix<T, 3, 3> A = internal::SoftIronCorrection(si_p);
-    Eigen::Matrix<T, 9, 1> vecA;
-    for (int j = 0; j < 3; ++j)
-      for (int l = 0; l < 3; ++l) vecA[3 * j + l] = A(j, l);
-    const Vec3T<T> mS = M.cast<T>() * vecA - D.cast<T>() * (A * hi);
+    const Vec3T<T> mS = internal::SoftIronKnotMean<T>(M, D, internal::SoftIronCorrection(si_p), hi);
     MagFullFactor::FieldResidual(q, mS, f_p, sqrt_info, r_p);
     return true;
   }

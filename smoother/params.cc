@@ -171,6 +171,15 @@ nlohmann::json SmootherParams::ToJson() const {
   return w.json();
 }
 
+namespace {
+
+/// A 3×3 matrix as three JSON rows.
+nlohmann::json Rows(const Mat3& m) {
+  return {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}, {m(2, 0), m(2, 1), m(2, 2)}};
+}
+
+}  // namespace
+
 nlohmann::json SmootherSummary::ToJson() const {
   nlohmann::json j;
   j["usable"] = usable;
@@ -187,15 +196,11 @@ nlohmann::json SmootherSummary::ToJson() const {
   j["hard_iron_estimated"] = hard_iron_estimated;
   j["hard_iron_start"] = {hard_iron_start.x(), hard_iron_start.y(), hard_iron_start.z()};
   j["hard_iron_auto"] = hard_iron_auto;
-  j["soft_iron"] = {{soft_iron(0, 0), soft_iron(0, 1), soft_iron(0, 2)},
-                    {soft_iron(1, 0), soft_iron(1, 1), soft_iron(1, 2)},
-                    {soft_iron(2, 0), soft_iron(2, 1), soft_iron(2, 2)}};
+  j["soft_iron"] = Rows(soft_iron);
   j["soft_iron_estimated"] = soft_iron_estimated;
   j["mag_direction_coverage"] = mag_direction_coverage;
   j["acc_bias"] = {acc_bias.x(), acc_bias.y(), acc_bias.z()};
-  j["gyr_scale"] = {{gyr_scale(0, 0), gyr_scale(0, 1), gyr_scale(0, 2)},
-                    {gyr_scale(1, 0), gyr_scale(1, 1), gyr_scale(1, 2)},
-                    {gyr_scale(2, 0), gyr_scale(2, 1), gyr_scale(2, 2)}};
+  j["gyr_scale"] = Rows(gyr_scale);
   j["mag_rejected_fraction"] = mag_rejected_fraction;
   j["acc_disturbed_fraction"] = acc_disturbed_fraction;
   j["rest_fraction"] = rest_fraction;

@@ -264,6 +264,15 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   // hard iron from heading and spatial field changes (mag_hard_iron_min_coverage).
   bool hard_iron_on = force_hard_iron || hard_iron_auto;
   double mag_coverage = 0.0;
+  // Coverage of the field directions (sensor frame) of the knots that are clean and not at rest.
+  auto clean_moving_coverage = [&](int* count = nullptr) {
+    std::vector<Vec3> dirs;
+    for (int i = 0; i < ni; ++i) {
+      if (!mag_bad[i] && !rest[knots[i]]) dirs.push_back(st.KnotMag(iv[i], i).normalized());
+    }
+    if (count != nullptr) *count = static_cast<int>(dirs.size());
+    return calib::DirectionCoverage(dirs);
+  };
   // Joint soft iron: asked for by estimate_soft_iron, on only when the knots that are clean by
   // magnitude and not at rest cover enough field directions in the sensor frame
   // (mag_soft_iron_min_coverage; orientation-free, so decided before the first solve): on a
@@ -271,11 +280,7 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   // test D: yaw 0.02° → 7–9° unguarded, found in review).
   bool soft_iron_on = false;
   if (use_mag && p.estimate_soft_iron) {
-    std::vector<Vec3> dirs;
-    for (int i = 0; i < ni; ++i) {
-      if (!mag_bad[i] && !rest[knots[i]]) dirs.push_back(st.KnotMag(iv[i], i).normalized());
-    }
-    mag_coverage = calib::DirectionCoverage(dirs);
+    mag_coverage = clean_moving_coverage();
     soft_iron_on = mag_coverage >= p.mag_soft_iron_min_coverage;
   }
   for (int it = 0; it < outer; ++it) {
@@ -340,19 +345,27 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
       problem.AddParameterBlock(st.field, 2);
       // The magnetometer noise averages over the samples a knot spans.
       const double mag_info = std::sqrt(static_cast<double>(interval)) / mag_sigma;
+      // The full field vector of knot i, with the soft iron outside compensated segments and
+      // the knot's own hard iron (a compensated segment's knots with their segment's: with
+      // the global one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test
+      // A); heading_only wraps it so that it moves only heading.
+      auto add_full_vector = [&](int i, double info, bool heading_only) {
+        const bool with_soft = soft_iron_on && st.knot_seg[i] < 0;
+        ceres::CostFunction* f =
+            with_soft ? MagFullSoftFactor::Create(iv[i], info) : MagFullFactor::Create(iv[i], info);
+        if (heading_only) f = new HeadingOnlyJacobian(f);
+        auto* loss = new ceres::CauchyLoss(p.mag_cauchy);
+        if (with_soft) {
+          problem.AddResidualBlock(f, loss, st.qk(i), st.field, st.hard_iron, st.soft_iron);
+        } else {
+          problem.AddResidualBlock(f, loss, st.qk(i), st.field, st.HardIronAt(i));
+        }
+      };
       for (int i = 0; i < ni; ++i) {
         if (mag_bad[i]) continue;
         ++n_mag;
-        if (p.mag_mode == MagMode::kFull && soft_iron_on && st.knot_seg[i] < 0) {
-          problem.AddResidualBlock(MagFullSoftFactor::Create(iv[i], mag_info),
-                                   new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field,
-                                   st.hard_iron, st.soft_iron);
-        } else if (p.mag_mode == MagMode::kFull) {
-          // A compensated segment's knots with their own hard iron (with the global one, a
-          // re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
-          problem.AddResidualBlock(MagFullFactor::Create(iv[i], mag_info),
-                                   new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field,
-                                   st.HardIronAt(i));
+        if (p.mag_mode == MagMode::kFull) {
+          add_full_vector(i, mag_info, false);
         } else {
           const double horiz = F_ref * std::cos(dip_ref);
           // Soft rejection below the threshold: a knot whose field deviates by a fraction s of
@@ -365,16 +378,7 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
             // Heading residuals plus the magnitude (sphere-fit) residual of slow knots, which
             // this replaced, leave the hard iron to trade against heading: forced on BROAD's 14
             // files, mean total 2.28° then, 1.54° now; phone trial 27 4.61° then, 2.12° now.
-            if (soft_iron_on) {
-              problem.AddResidualBlock(
-                  new HeadingOnlyJacobian(MagFullSoftFactor::Create(iv[i], mag_info * soft)),
-                  new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field, st.hard_iron,
-                  st.soft_iron);
-            } else {
-              problem.AddResidualBlock(
-                  new HeadingOnlyJacobian(MagFullFactor::Create(iv[i], mag_info * soft)),
-                  new ceres::CauchyLoss(p.mag_cauchy), st.qk(i), st.field, st.hard_iron);
-            }
+            add_full_vector(i, mag_info * soft, true);
             continue;
           }
           problem.AddResidualBlock(
@@ -477,13 +481,8 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
       }
       const double heading_ref = Median(hw);
       if (!force_hard_iron && !hard_iron_auto && p.mag_hard_iron_min_coverage > 0.0 && it == 0) {
-        std::vector<Vec3> dirs;
-        for (int i = 0; i < ni; ++i) {
-          if (mag_bad[i] || rest[knots[i]]) continue;
-          dirs.push_back(st.KnotMag(iv[i], i).normalized());
-        }
-        const int count = static_cast<int>(dirs.size());
-        mag_coverage = calib::DirectionCoverage(dirs);
+        int count = 0;
+        mag_coverage = clean_moving_coverage(&count);
         hard_iron_on = mag_coverage >= p.mag_hard_iron_min_coverage;
         if (p.verbose) {
           LOG(INFO) << "field-direction coverage " << mag_coverage << " over " << count

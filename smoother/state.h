@@ -22,6 +22,18 @@ Eigen::Matrix<T, 3, 3> SoftIronCorrection(const T* s) {
   return A;
 }
 
+/// The knot-frame mean of A (m_k − b) over an interval: mean ΔR_k A m_k − D̄ A b =
+/// M vec(A) − D̄ A b, with M = KnotInterval::mag_outer_mean and vec(A) row-major.
+template <typename T>
+Eigen::Matrix<T, 3, 1> SoftIronKnotMean(const Eigen::Matrix<double, 3, 9>& M, const Mat3& D,
+                                        const Eigen::Matrix<T, 3, 3>& A,
+                                        const Eigen::Matrix<T, 3, 1>& b) {
+  Eigen::Matrix<T, 9, 1> vecA;
+  for (int j = 0; j < 3; ++j)
+    for (int l = 0; l < 3; ++l) vecA[3 * j + l] = A(j, l);
+  return M.cast<T>() * vecA - D.cast<T>() * (A * b);
+}
+
 /// The optimisation state, in Ceres' raw-array layout. Quaternions are Eigen order
 /// [x, y, z, w] (the EigenQuaternionManifold's), not the file order.
 struct State {

@@ -406,8 +406,8 @@ int Run(int argc, char** argv) {
   }
 
   nlohmann::json jhard_all;
-  for (const std::string& hard_iron_trial : kHardIronTrials) {
-    if (!hard_iron) break;
+  for (const std::string& hard_iron_trial :
+       hard_iron ? kHardIronTrials : std::vector<std::string>{}) {
     nlohmann::json jhard;
     const std::string path = dir + "/" + hard_iron_trial + ".mat";
     if (!std::filesystem::exists(path)) {
