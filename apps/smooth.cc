@@ -26,6 +26,12 @@ void Run(const SmoothOptions& o) {
                        : smoother::SmootherParams::FromJson(io::ReadJsonFile(o.params), o.params);
   if (!o.covariance.empty()) params.compute_covariance = true;
   const smoother::SmootherResult r = smoother::Smooth(log, params);
+  // Every output is checked before the first is written, so a failure leaves none behind.
+  if (!o.covariance.empty() && r.knot_covariance.empty()) {
+    throw Error(o.covariance +
+                ": the orientation covariance could not be computed (the "
+                "problem is rank-deficient); no output written");
+  }
   io::WriteTrajectoryCsv(o.out, r.trajectory);
   io::Json summary = r.summary.ToJson();
   summary["input"] = o.input;
@@ -33,9 +39,6 @@ void Run(const SmoothOptions& o) {
   summary["params"] = params.ToJson();
   if (!o.summary.empty()) io::WriteJsonFile(o.summary, summary);
   if (!o.covariance.empty()) {
-    if (r.knot_covariance.empty()) {
-      throw Error(o.covariance + ": the orientation covariance could not be computed");
-    }
     // One row per knot: t and the 3x3 earth-frame rotation-vector covariance (rad²), rows.
     io::CsvTable table;
     table.names = {"t"};

@@ -1,6 +1,7 @@
 # The batch smoother. All Ceres autodiff residuals are instantiated in smoother.cc only
 # (factors.h is included nowhere else) to keep compile times down.
 add_library(mimu_smoother
+  covariance.cc
   disturbance.cc
   mag_delay.cc
   output.cc

@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/signal.h"
 #include "filters/filter.h"
+#include "smoother/covariance.h"
 #include "smoother/disturbance.h"
 #include "smoother/factors.h"
 #include "smoother/mag_delay.h"
@@ -449,21 +450,14 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
     if (!last.IsSolutionUsable()) break;
 
     if (p.compute_covariance && it + 1 == outer) {
-      // Marginal covariance of each knot's orientation error. Ceres reports it in the
-      // manifold's tangent space, δ with Plus(q, δ) = [sin|δ| δ/|δ|, cos|δ|] ⊗ q, a rotation of
-      // 2δ in the earth frame, so the rotation-vector covariance is 4 Σ_δ.
-      ceres::Covariance::Options copts;
-      copts.num_threads = p.num_threads;
-      ceres::Covariance cov(copts);
-      std::vector<std::pair<const double*, const double*>> blocks;
-      for (int i = 0; i < nk; ++i) blocks.emplace_back(st.qk(i), st.qk(i));
-      if (cov.Compute(blocks, &problem)) {
-        knot_cov.resize(nk);
-        for (int i = 0; i < nk; ++i) {
-          Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c;
-          cov.GetCovarianceBlockInTangentSpace(st.qk(i), st.qk(i), c.data());
-          knot_cov[i] = 4.0 * c;
-        }
+      // Marginal covariance of each knot's orientation error, by selected inversion
+      // (smoother/covariance.h; linear in the length, where ceres::Covariance is quadratic).
+      // It is in the manifold's tangent space, δ with Plus(q, δ) = [sin|δ| δ/|δ|, cos|δ|] ⊗ q,
+      // a rotation of 2δ in the earth frame, so the rotation-vector covariance is 4 Σ_δ.
+      std::vector<double*> blocks(nk);
+      for (int i = 0; i < nk; ++i) blocks[i] = st.qk(i);
+      if (internal::TangentCovariances(&problem, blocks, p.num_threads, &knot_cov)) {
+        for (Mat3& c : knot_cov) c *= 4.0;
       } else {
         LOG(WARNING) << "smoother: orientation covariance is not available (rank-deficient "
                         "problem)";

@@ -1,6 +1,6 @@
 // Peak memory of smoothing a 1 h log at 100 Hz (360 001 samples). Issue 5's target: <= 2 GB.
 //
-//   smoother_memory [--scenario A|C] [--duration S] [--rate HZ] [--seed N]
+//   smoother_memory [--scenario A|C] [--duration S] [--rate HZ] [--seed N] [--covariance]
 //
 // The log is simulated (default: test A's manual rotations stretched to the whole hour, the
 // harder case for the smoother; C is the static 20-min test held for an hour) and calibrated
@@ -10,12 +10,14 @@
 // reads the log and smooths it. The reported peak is the second child's ru_maxrss (wait4),
 // i.e. the smoothing run alone, CSV reading included (Linux carries the launcher's small
 // resident size over exec into ru_maxrss; the child's own VmHWM is printed beside it).
-// Afterwards the trajectory is scored against the truth as a sanity check.
+// Afterwards the trajectory is scored against the truth as a sanity check. With --covariance the
+// smoothing run also computes the per-knot orientation covariance (compute_covariance).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -89,11 +91,13 @@ int Simulate(const std::string& scenario, double duration_s, double rate_hz, uin
 }
 
 /// Child 2: smooth one CSV log, write the trajectory, print the figures.
-int SmoothFile(const std::string& in, const std::string& out) {
+int SmoothFile(const std::string& in, const std::string& out, bool covariance) {
   const mimu::ImuLog log = mimu::io::ReadImuCsv(in);
   const double after_read_kb = VmHwmKb();
+  mimu::smoother::SmootherParams params;
+  params.compute_covariance = covariance;
   const auto start = std::chrono::steady_clock::now();
-  const mimu::smoother::SmootherResult r = mimu::smoother::Smooth(log, {});
+  const mimu::smoother::SmootherResult r = mimu::smoother::Smooth(log, params);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double peak_kb = VmHwmKb();
@@ -103,15 +107,27 @@ int SmoothFile(const std::string& in, const std::string& out) {
             << ") in " << seconds << " s wall\n"
             << "  VmHWM after reading the log " << after_read_kb / kKbPerMb
             << " MB, after smoothing " << peak_kb / kKbPerMb << " MB\n";
+  if (covariance) {
+    if (r.knot_covariance.size() != static_cast<size_t>(r.summary.num_knots)) {
+      throw mimu::Error("the knot covariance was not computed");
+    }
+    double yaw_var = 0.0;
+    for (const mimu::Mat3& c : r.knot_covariance) yaw_var += c(2, 2);
+    std::cout << "  knot covariance for all " << r.knot_covariance.size() << " knots; mean yaw std "
+              << std::sqrt(yaw_var / r.knot_covariance.size()) * 57.29578 << " deg\n";
+  }
   return 0;
 }
 
 int Run(int argc, char** argv) {
   std::string scenario = "A";
   std::string duration = "3600", rate = "100", seed = "1";
+  bool covariance = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--smooth-file" && i + 2 < argc) return SmoothFile(argv[i + 1], argv[i + 2]);
+    if (arg == "--smooth-file" && i + 3 < argc) {
+      return SmoothFile(argv[i + 1], argv[i + 2], std::string(argv[i + 3]) == "1");
+    }
     if (arg == "--simulate" && i + 5 < argc) {
       return Simulate(argv[i + 1], std::atof(argv[i + 2]), std::atof(argv[i + 3]),
                       std::strtoull(argv[i + 4], nullptr, 10), argv[i + 5]);
@@ -124,9 +140,11 @@ int Run(int argc, char** argv) {
       rate = argv[++i];
     } else if (arg == "--seed" && i + 1 < argc) {
       seed = argv[++i];
+    } else if (arg == "--covariance") {
+      covariance = true;
     } else {
       std::cerr << "usage: smoother_memory [--scenario A|C] [--duration S] [--rate HZ] "
-                   "[--seed N]\n";
+                   "[--seed N] [--covariance]\n";
       return 2;
     }
   }
@@ -140,8 +158,11 @@ int Run(int argc, char** argv) {
   const std::string dir = tmp.string();
   try {
     RunChild(argv[0], {"--simulate", scenario, duration, rate, seed, dir});
-    std::cout << "smoothing in a child process (default SmootherParams):\n" << std::flush;
-    const rusage u = RunChild(argv[0], {"--smooth-file", dir + "/imu.csv", dir + "/smoothed.csv"});
+    std::cout << "smoothing in a child process (default SmootherParams"
+              << (covariance ? ", compute_covariance" : "") << "):\n"
+              << std::flush;
+    const rusage u = RunChild(argv[0], {"--smooth-file", dir + "/imu.csv", dir + "/smoothed.csv",
+                                        covariance ? "1" : "0"});
     const double peak_gb = static_cast<double>(u.ru_maxrss) / kKbPerGb;
     const mimu::Trajectory est = mimu::io::ReadTrajectoryCsv(dir + "/smoothed.csv");
     const mimu::Trajectory truth = mimu::io::ReadTrajectoryCsv(dir + "/truth.csv");

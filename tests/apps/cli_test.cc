@@ -311,6 +311,47 @@ TEST_F(CliTest, ErrorsAreOneLineOnStderrWithNonZeroExit) {
   EXPECT_NE(RunMimu(dir_, "score --estimate x.csv").code, 0);
 }
 
+TEST_F(CliTest, SmoothWritesTrajectorySummaryAndCovariance) {
+  // The committed BROAD excerpt (data/broad_excerpt), so this runs without ../shared.
+  const std::string imu = std::string(MIMU_SOURCE_DIR) + "/data/broad_excerpt/imu.csv";
+  const std::string out = dir_ + "/traj.csv", sum = dir_ + "/summary.json", cov = dir_ + "/cov.csv";
+  const RunResult r = RunMimu(dir_, "smooth --input '" + imu + "' --out '" + out + "' --summary '" +
+                                        sum + "' --covariance '" + cov + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("smoothed 7143 samples"), std::string::npos) << r.out;
+  const io::CsvTable traj = io::ReadCsv(out);
+  EXPECT_EQ(traj.rows(), 7143);
+  for (const char* c : {"t", "qw", "qx", "qy", "qz", "mag_disturbed", "acc_disturbed"}) {
+    EXPECT_GE(traj.Find(c), 0) << c;
+  }
+  const nlohmann::json s = nlohmann::json::parse(ReadText(sum));
+  EXPECT_TRUE(s["usable"].get<bool>());
+  EXPECT_EQ(s["samples"].get<int>(), 7143);
+  EXPECT_TRUE(s["params"]["compute_covariance"].get<bool>());
+  // One covariance row per knot, at the knot times (every knot_interval samples of the
+  // trajectory), symmetric with positive variances.
+  const io::CsvTable c = io::ReadCsv(cov);
+  const int nk = s["num_knots"].get<int>(), K = s["knot_interval_samples"].get<int>();
+  ASSERT_EQ(c.rows(), nk);
+  const VecX& t = c.Require("t");
+  EXPECT_EQ(t[1], traj.Require("t")[K]);
+  for (int i = 0; i < nk; ++i) {
+    EXPECT_GT(c.Require("cov_xx")[i], 0.0);
+    EXPECT_GT(c.Require("cov_zz")[i], 0.0);
+    EXPECT_EQ(c.Require("cov_xz")[i], c.Require("cov_zx")[i]);
+  }
+  // Errors: one line, non-zero exit, and no output left behind.
+  const std::string bad_out = dir_ + "/never.csv";
+  const std::vector<ErrorCase> cases = {
+      {"smooth --input '" + dir_ + "/absent.csv' --out '" + bad_out + "'",
+       "absent.csv: file does not exist"},
+      {"smooth --input '" + imu + "' --params '" + dir_ + "/absent.json' --out '" + bad_out + "'",
+       "absent.json"},
+  };
+  ExpectOneLineErrors(dir_, cases);
+  EXPECT_FALSE(std::filesystem::exists(bad_out));
+}
+
 TEST_F(CliTest, ConvertSampleRangeKeepsOriginalTimestamps) {
   MIMU_SKIP_WITHOUT_BROAD(kTrial);
   const std::string out = dir_ + "/excerpt";

@@ -3,6 +3,7 @@
 # disturbance detection, parameter JSON, Smooth() on short exact logs.
 mimu_add_test(smoother_unit_tests
   SOURCES
+    covariance_test.cc
     disturbance_test.cc
     factors_test.cc
     params_test.cc

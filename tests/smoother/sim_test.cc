@@ -24,6 +24,7 @@
 #include <map>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include "core/conventions.h"
 #include "eval/metrics.h"
@@ -542,6 +543,114 @@ TEST(SmootherSimTest, AutomaticHardIronStaysOffOnCalibratedLogs) {
       EXPECT_FALSE(r.result.summary.hard_iron_auto) << scenario << " seed " << seed;
       EXPECT_FALSE(r.result.summary.hard_iron_estimated) << scenario << " seed " << seed;
     }
+  }
+}
+
+// --- Per-knot orientation covariance (compute_covariance) ---
+
+/// The simulator's own noise model (sim/sensors.h defaults) as smoother parameters: gyro white
+/// noise 0.01 °/s/√Hz, bias random walk 1e-4 °/s/√s, accelerometer 200 µg/√Hz, and no rate
+/// error (the true calibration removes scale and misalignment).
+nlohmann::json TrueNoiseParams() {
+  return {{"gyr_noise_density", 0.01 * kDegToRad},
+          {"gyr_bias_random_walk", 1e-4 * kDegToRad},
+          {"gyr_rate_error", 0.0},
+          {"acc_noise_density", 200e-6 * 9.80665},
+          {"compute_covariance", true}};
+}
+
+/// Normalised squared errors of the knots, e_i = Log(q_true ⊗ q_est⁻¹) (earth-frame rotation
+/// vector, the covariance's frame): the whole 3-vector, the tilt part (x, y) and yaw (z).
+struct KnotNees {
+  std::vector<double> full, tilt, yaw_err2, yaw_var;
+  std::vector<bool> mag_disturbed;
+};
+
+KnotNees KnotErrors(const SimRun& r) {
+  const SmootherResult& res = r.result;
+  const int nk = static_cast<int>(res.knot_covariance.size());
+  const int K = res.summary.knot_interval;
+  const VecX* flag = res.trajectory.extra.Find("mag_disturbed");
+  KnotNees e;
+  for (int i = 0; i < nk; ++i) {
+    const int k = std::min(i * K, r.calibrated.size() - 1);
+    EXPECT_EQ(r.calibrated.t[k], res.knot_t[i]) << "knot " << i;
+    const Mat3& C = res.knot_covariance[i];
+    EXPECT_LT((C - C.transpose()).norm(), 1e-12 * C.norm());
+    const Vec3 err = QuatLog(r.sim.truth.q(k) * res.trajectory.q(k).conjugate());
+    e.full.push_back(err.dot(C.ldlt().solve(err)));
+    const Eigen::Matrix2d Ct = C.topLeftCorner<2, 2>();
+    e.tilt.push_back(err.head<2>().dot(Ct.ldlt().solve(err.head<2>())));
+    e.yaw_err2.push_back(err.z() * err.z());
+    e.yaw_var.push_back(C(2, 2));
+    e.mag_disturbed.push_back((*flag)[k] > 0.5);
+  }
+  return e;
+}
+
+double Mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / v.size();
+}
+
+TEST(SmootherSimTest, KnotCovarianceMatchesTheTiltErrorUnderTheSimulatorsNoise) {
+  // With the smoother told the simulator's noise, the tilt part of the knot covariance must
+  // describe the actual tilt error: the mean normalised squared error of a consistent 2-dof
+  // estimate is 2 (χ²₂). The errors are correlated over tens of seconds, so one log holds few
+  // independent samples and its mean scatters (measured on seeds 1–6: 1.94, 1.22, 1.03, 0.74,
+  // 0.97, 0.68: consistent to within a factor of two, on the conservative side). The bound is
+  // on the mean over seeds 1–3 (measured 1.40) and excludes a covariance wrong by a factor of
+  // 4 either way (the tangent-space scaling). Yaw is not consistent even here: it is as good
+  // as the magnetometer model, whose per-sample error is deliberately loose.
+  double sum = 0.0;
+  for (uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE(seed);
+    const SimRun& r = Smoothed("A", seed, TrueNoiseParams());
+    ASSERT_EQ(static_cast<int>(r.result.knot_covariance.size()), r.result.summary.num_knots);
+    ASSERT_EQ(r.result.knot_t.size(), r.result.summary.num_knots);
+    sum += Mean(KnotErrors(r).tilt);
+  }
+  EXPECT_GT(sum / 3.0, 0.7);
+  EXPECT_LT(sum / 3.0, 4.0);
+}
+
+TEST(SmootherSimTest, KnotCovarianceIsConservativeWithDefaultsAndLeavesTheEstimate) {
+  // The default noise densities are loose on purpose (smoother.h), so the default covariance
+  // overstates the error: at least 99 % of the knots lie within the 99 % χ²₃ bound (11.34).
+  // Measured: mean normalised squared error 0.06 on A and 0.11 on E60.
+  for (const char* scenario : {"A", "E60"}) {
+    SCOPED_TRACE(scenario);
+    const SimRun& with = Smoothed(scenario, 1, {{"compute_covariance", true}});
+    const SimRun& without = Smoothed(scenario, 1);
+    const KnotNees e = KnotErrors(with);
+    ASSERT_FALSE(e.full.empty());
+    const double inside =
+        std::count_if(e.full.begin(), e.full.end(), [](double x) { return x <= 11.34; }) /
+        static_cast<double>(e.full.size());
+    EXPECT_GE(inside, 0.99);
+    // Asking for the covariance does not change the estimate.
+    EXPECT_EQ(with.result.trajectory.q_wxyz, without.result.trajectory.q_wxyz);
+    EXPECT_TRUE(without.result.knot_covariance.empty());
+  }
+}
+
+TEST(SmootherSimTest, KnotYawUncertaintyGrowsWhileTheMagnetometerIsRejected) {
+  // E60: the magnetometer is rejected for the disturbed minute and the heading is carried by
+  // the gyro alone, so the yaw variance there must exceed that of the clean knots. Measured:
+  // 2.25x on seeds 1 and 2 (yaw std 1.19° against 0.80°).
+  for (uint64_t seed : {1, 2}) {
+    SCOPED_TRACE(seed);
+    const KnotNees e = KnotErrors(Smoothed("E60", seed, {{"compute_covariance", true}}));
+    double in = 0.0, out = 0.0;
+    int n_in = 0, n_out = 0;
+    for (size_t i = 0; i < e.yaw_var.size(); ++i) {
+      (e.mag_disturbed[i] ? in : out) += e.yaw_var[i];
+      ++(e.mag_disturbed[i] ? n_in : n_out);
+    }
+    ASSERT_GT(n_in, 100);
+    ASSERT_GT(n_out, 100);
+    EXPECT_GT((in / n_in) / (out / n_out), 1.5);
   }
 }
 
