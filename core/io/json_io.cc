@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 
 #include "core/error.h"
@@ -128,17 +129,41 @@ Json ToJson(const Calibration& c) {
 
 Calibration CalibrationFromJson(const Json& j, const std::string& source) {
   Calibration c;
-  if (const Json* g = Section(j, "gyroscope", source)) {
+  // Other keys may sit beside the sections (truth.json of the simulator carries noise figures
+  // and the alignment), but a calibration that would change nothing is a mistake: no section
+  // at all, or a section none of whose keys is known (a misspelt key would be ignored).
+  auto require_known = [&](const Json* sec, const char* name,
+                           std::initializer_list<const char*> keys) {
+    if (sec == nullptr) return;
+    for (const char* k : keys)
+      if (sec->contains(k)) return;
+    std::string list;
+    for (const char* k : keys) list += std::string(list.empty() ? "" : ", ") + "'" + k + "'";
+    throw Error(source + ": key '" + name + "': none of its known keys (" + list + ") is given");
+  };
+  const Json* g = Section(j, "gyroscope", source);
+  const Json* a = Section(j, "accelerometer", source);
+  const Json* m = Section(j, "magnetometer", source);
+  if (!g && !a && !m) {
+    throw Error(source +
+                ": not a calibration: none of the sections 'gyroscope', 'accelerometer', "
+                "'magnetometer' is given");
+  }
+  require_known(g, "gyroscope", {"bias_rad_s", "scale"});
+  require_known(a, "accelerometer", {"bias", "scale"});
+  require_known(m, "magnetometer",
+                {"hard_iron", "soft_iron", "rotation_to_imu_wxyz", "field_magnitude", "dip_deg"});
+  if (g) {
     const std::string s = source + ": gyroscope";
     JsonGet(*g, "bias_rad_s", &c.gyr_bias, s);
     JsonGet(*g, "scale", &c.gyr_scale, s);
   }
-  if (const Json* a = Section(j, "accelerometer", source)) {
+  if (a) {
     const std::string s = source + ": accelerometer";
     JsonGet(*a, "bias", &c.acc_bias, s);
     JsonGet(*a, "scale", &c.acc_scale, s);
   }
-  if (const Json* m = Section(j, "magnetometer", source)) {
+  if (m) {
     const std::string s = source + ": magnetometer";
     JsonGet(*m, "hard_iron", &c.mag_hard_iron, s);
     JsonGet(*m, "soft_iron", &c.mag_soft_iron, s);

@@ -23,7 +23,9 @@ namespace mimu::io {
 using Json = nlohmann::json;
 
 Json ToJson(const Calibration& c);
-/// Throws mimu::Error naming `source` and the key on a wrong type or size.
+/// Throws mimu::Error naming `source` and the key on a wrong type or size, when none of the
+/// sections gyroscope / accelerometer / magnetometer is given, or when a given section holds
+/// none of its known keys. Other keys are allowed beside the sections and within them.
 Calibration CalibrationFromJson(const Json& j, const std::string& source);
 Json ToJson(const Alignment& a);
 Alignment AlignmentFromJson(const Json& j, const std::string& source);

@@ -342,7 +342,10 @@ TEST_F(CliTest, SmoothWritesTrajectorySummaryAndCovariance) {
   }
   // Errors: one line, non-zero exit, and no output left behind.
   const std::string bad_out = dir_ + "/never.csv";
+  io::WriteFileAtomic(dir_ + "/cal.json", R"({"gyr_bias": [0.01, 0, 0]})");
   const std::vector<ErrorCase> cases = {
+      {"smooth --input '" + imu + "' --calibration '" + dir_ + "/cal.json' --out '" + bad_out + "'",
+       "cal.json: not a calibration"},
       {"smooth --input '" + dir_ + "/absent.csv' --out '" + bad_out + "'",
        "absent.csv: file does not exist"},
       {"smooth --input '" + imu + "' --params '" + dir_ + "/absent.json' --out '" + bad_out + "'",

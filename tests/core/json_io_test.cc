@@ -110,6 +110,16 @@ TEST(JsonIoTest, ErrorsNameSourceAndKey) {
   ExpectErrorContains(
       [] { CalibrationFromJson(Json::parse(R"({"magnetometer": 3})"), "cal.json"); },
       {"cal.json", "'magnetometer'", "object"});
+  // A calibration that would change nothing: no section, or only unknown (misspelt) keys.
+  ExpectErrorContains(
+      [] { CalibrationFromJson(Json::parse(R"({"gyr_bias": [1, 2, 3]})"), "cal.json"); },
+      {"cal.json", "not a calibration", "'gyroscope'"});
+  ExpectErrorContains(
+      [] { CalibrationFromJson(Json::parse(R"({"gyroscope": {"bias": [1, 2, 3]}})"), "cal.json"); },
+      {"cal.json", "'gyroscope'", "'bias_rad_s'"});
+  ExpectErrorContains(
+      [] { CalibrationFromJson(Json::parse(R"({"magnetometer": {}})"), "cal.json"); },
+      {"cal.json", "'magnetometer'", "'hard_iron'"});
   ExpectErrorContains([] { AlignmentFromJson(Json::parse(R"({})"), "al.json"); },
                       {"al.json", "'alignment'"});
   ExpectErrorContains(
