@@ -16,7 +16,11 @@
 //    against the reference's angular velocity (calib/time_offset.h); the "lag floor", the RMSE
 //    of the reference against itself delayed by that lag (what a perfect estimator on the IMU's
 //    time base would score from the lag alone); and the smoother's RMSE with its estimate read
-//    that lag later (slerp);
+//    that lag later (slerp); and that estimate once more with the constant earth-frame and
+//    sensor-frame rotations that best explain its error removed (least squares over the
+//    movement phase): a residual misalignment of the reference (optical world against gravity,
+//    marker cluster against the IMU's axes) is invisible to any estimator that sees only the
+//    IMU, so what remains after both is the part an estimator could still reduce;
 //  - initial rest: the mean earth-frame error rotation (east, north, up components of
 //    2·vec(q_est ⊗ q_ref*)) over the reference samples before the movement phase, and the
 //    heading error that the north tilt component alone would cause through the magnetometer
@@ -120,6 +124,12 @@ struct Diagnostics {
   mimu::calib::TimeOffsetEstimate lag;  ///< IMU behind the reference, movement phase
   mimu::eval::RmseSet lag_floor;        ///< reference against itself delayed by the lag
   mimu::eval::RmseSet at_lag;           ///< estimate read the lag later
+  /// ...and with a constant earth-frame and a constant sensor-frame rotation removed (fitted
+  /// against the reference over the movement phase): what neither the lag nor a fixed
+  /// misalignment of the reference (optical world vs gravity, marker cluster vs IMU axes),
+  /// both invisible to an estimator that sees only the IMU, explains.
+  mimu::eval::RmseSet at_lag_aligned;
+  mimu::Vec3 earth_deg = mimu::Vec3::Zero(), sensor_deg = mimu::Vec3::Zero();
 };
 
 /// The trajectory read `shift_s` later: sample k carries the orientation at t_k + shift_s
@@ -128,6 +138,40 @@ mimu::Trajectory ReadLater(const mimu::Trajectory& tr, double shift_s) {
   const mimu::VecX t = tr.t.array() + shift_s;
   mimu::Trajectory out = mimu::ResampleOrientation(tr, t);
   out.t = tr.t;
+  return out;
+}
+
+/// The estimate with the constant rotations that best explain its error removed:
+/// q_ref ≈ Exp(ε) ⊗ q_est ⊗ Exp(δ) over the samples where `mask` is set, so that
+/// Log(q_ref ⊗ q_est⁻¹) ≈ ε + R(q_est) δ, linear least squares in (ε, δ) iterated to
+/// convergence (Gauss-Newton, small angles). Returns the corrected estimate; ε, δ in *earth,
+/// *sensor (rad).
+mimu::Trajectory WithoutConstantMisalignment(const mimu::Trajectory& est,
+                                             const mimu::Trajectory& ref, const mimu::VecX& mask,
+                                             mimu::Vec3* earth, mimu::Vec3* sensor) {
+  mimu::Quat qe = mimu::Quat::Identity(), qs = mimu::Quat::Identity();
+  mimu::Trajectory out = est;
+  for (int iter = 0; iter < 5; ++iter) {
+    Eigen::Matrix<double, 6, 6> AtA = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> Atb = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int k = 0; k < est.size(); ++k) {
+      if (mask[k] < 0.5 || ref.q_wxyz.row(k).hasNaN() || out.q_wxyz.row(k).hasNaN()) continue;
+      Eigen::Matrix<double, 3, 6> A;
+      A << mimu::Mat3::Identity(), mimu::QuatToMatrix(out.q(k));
+      const mimu::Vec3 e = mimu::QuatLog(ref.q(k) * out.q(k).conjugate());
+      AtA += A.transpose() * A;
+      Atb += A.transpose() * e;
+    }
+    const Eigen::Matrix<double, 6, 1> x = AtA.ldlt().solve(Atb);
+    qe = (mimu::QuatExp(x.head<3>()) * qe).normalized();
+    qs = (qs * mimu::QuatExp(x.tail<3>())).normalized();
+    for (int k = 0; k < est.size(); ++k) {
+      if (!est.q_wxyz.row(k).hasNaN()) out.set_q(k, (qe * est.q(k) * qs).normalized());
+    }
+    if (x.norm() < 1e-10) break;
+  }
+  *earth = mimu::QuatLog(qe);
+  *sensor = mimu::QuatLog(qs);
   return out;
 }
 
@@ -148,7 +192,15 @@ Diagnostics Diagnose(const mimu::io::BroadTrial& trial, const mimu::Trajectory& 
   if (d.lag.estimated) {
     d.lag_floor =
         mimu::eval::ScoreBroadTrial(trial, ReadLater(trial.reference, -d.lag.offset_s)).all;
-    d.at_lag = mimu::eval::ScoreBroadTrial(trial, ReadLater(est, d.lag.offset_s)).all;
+    const mimu::Trajectory later = ReadLater(est, d.lag.offset_s);
+    d.at_lag = mimu::eval::ScoreBroadTrial(trial, later).all;
+    mimu::Vec3 earth, sensor;
+    d.at_lag_aligned =
+        mimu::eval::ScoreBroadTrial(
+            trial, WithoutConstantMisalignment(later, trial.reference, movement, &earth, &sensor))
+            .all;
+    d.earth_deg = earth * mimu::kRadToDeg;
+    d.sensor_deg = sensor * mimu::kRadToDeg;
   }
   return d;
 }
@@ -230,8 +282,10 @@ int Run(int argc, char** argv) {
   mimu::Vec3 rest_sum = mimu::Vec3::Zero();
   int rest_trials = 0;
   mimu::eval::TextTable lt({"trial", "IMU lag [samples]", "[ms]", "lag floor total", "incl.",
-                            "read at lag: total", "incl."});
-  double lag_sum[6] = {0, 0, 0, 0, 0, 0};
+                            "read at lag: total", "incl.", "+ aligned: total", "incl.",
+                            "earth tilt", "sensor rot."});
+  constexpr int kLagCols = 10;
+  double lag_sum[kLagCols] = {};
   int lag_trials = 0;
   for (const std::string& path : mimu::eval::ListBroadTrials(dir)) {
     if (!trial_filter.empty() && path.find(trial_filter) == std::string::npos) continue;
@@ -261,18 +315,23 @@ int Run(int argc, char** argv) {
         ++rest_trials;
       }
       if (dg.lag.estimated) {
-        const double v[6] = {dg.lag.offset_samples,  dg.lag.offset_s * 1e3,
-                             dg.lag_floor.total_deg, dg.lag_floor.inclination_deg,
-                             dg.at_lag.total_deg,    dg.at_lag.inclination_deg};
+        const double v[kLagCols] = {
+            dg.lag.offset_samples,         dg.lag.offset_s * 1e3,
+            dg.lag_floor.total_deg,        dg.lag_floor.inclination_deg,
+            dg.at_lag.total_deg,           dg.at_lag.inclination_deg,
+            dg.at_lag_aligned.total_deg,   dg.at_lag_aligned.inclination_deg,
+            dg.earth_deg.head<2>().norm(), dg.sensor_deg.norm()};
         std::vector<std::string> lrow = {trial.name};
-        for (int c = 0; c < 6; ++c) {
+        for (int c = 0; c < kLagCols; ++c) {
           lrow.push_back(FormatNumber(v[c], kDeg));
           lag_sum[c] += v[c];
         }
         lt.AddRow(lrow);
         ++lag_trials;
       } else {
-        lt.AddRow({trial.name, "-", "-", "-", "-", "-", "-"});
+        std::vector<std::string> lrow(kLagCols + 1, "-");
+        lrow[0] = trial.name;
+        lt.AddRow(lrow);
       }
     }
     std::vector<std::string> row = {trial.name, FormatNumber(s.total_deg, kDeg),
@@ -300,6 +359,9 @@ int Run(int argc, char** argv) {
         d["imu_lag_samples"] = dg.lag.offset_samples;
         d["lag_floor"] = rmse(dg.lag_floor);
         d["read_at_lag"] = rmse(dg.at_lag);
+        d["read_at_lag_aligned"] = rmse(dg.at_lag_aligned);
+        d["aligned_earth_rotvec_deg"] = {dg.earth_deg.x(), dg.earth_deg.y(), dg.earth_deg.z()};
+        d["aligned_sensor_rotvec_deg"] = {dg.sensor_deg.x(), dg.sensor_deg.y(), dg.sensor_deg.z()};
       }
       j["diagnostics"] = d;
     }
@@ -392,13 +454,17 @@ int Run(int argc, char** argv) {
     if (lag_trials > 0) {
       lt.AddSeparator();
       std::vector<std::string> lrow = {"mean"};
-      for (int c = 0; c < 6; ++c) lrow.push_back(FormatNumber(lag_sum[c] / lag_trials, kDeg));
+      for (int c = 0; c < kLagCols; ++c) {
+        lrow.push_back(FormatNumber(lag_sum[c] / lag_trials, kDeg));
+      }
       lt.AddRow(lrow);
     }
     std::cout << "\nIMU lag diagnostic (not a score): the IMU behind the optical reference over "
                  "the movement phase (gyro against the reference's rate, calib/time_offset.h); "
                  "lag floor = RMSE of the reference delayed by that lag against itself; read at "
-                 "lag = the smoother's RMSE with its estimate read that lag later\n"
+                 "lag = the smoother's RMSE with its estimate read that lag later; + aligned = "
+                 "that estimate with the constant earth-frame and sensor-frame rotations that "
+                 "best fit its error removed (earth tilt, sensor rot. = their angles, deg)\n"
               << lt.Format();
     std::cout << "\nInitial-rest diagnostic (not a score): mean earth-frame error rotation, deg, "
                  "over the reference samples before the movement phase\n"
