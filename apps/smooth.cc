@@ -28,9 +28,10 @@ void Run(const SmoothOptions& o) {
   const smoother::SmootherResult r = smoother::Smooth(log, params);
   // Every output is checked before the first is written, so a failure leaves none behind.
   if (!o.covariance.empty() && r.knot_covariance.empty()) {
-    throw Error(o.covariance +
-                ": the orientation covariance could not be computed (the "
-                "problem is rank-deficient); no output written");
+    throw Error(o.covariance + ": the orientation covariance could not be computed (" +
+                (r.summary.usable ? "the problem is rank-deficient"
+                                  : "the solution is not usable: " + r.summary.brief_report) +
+                "); no output written");
   }
   io::WriteTrajectoryCsv(o.out, r.trajectory);
   io::Json summary = r.summary.ToJson();

@@ -6,6 +6,7 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <unordered_map>
+#include <utility>
 
 #include "core/error.h"
 
@@ -13,30 +14,30 @@ namespace mimu::smoother::internal {
 
 using SpMat = Eigen::SparseMatrix<double>;
 
-bool SparseInverseDiagonalBlocks(const SpMat& H, const std::vector<int>& block_start,
+bool SparseInverseDiagonalBlocks(SpMat H, const std::vector<int>& block_start,
                                  std::vector<Mat3>* blocks) {
   blocks->clear();
   const int n = static_cast<int>(H.rows());
   if (H.cols() != n) throw Error("SparseInverseDiagonalBlocks: the matrix is not square");
-  // Each wanted 3×3 block is put on the pattern explicitly (zeros added), so that the factor's
-  // pattern, on which the inverse is computed, contains it even where H has no entry.
-  std::vector<Eigen::Triplet<double>> zeros;
-  zeros.reserve(9 * block_start.size());
   for (int s : block_start) {
     if (s < 0 || s + 3 > n) {
       throw Error("SparseInverseDiagonalBlocks: block at " + std::to_string(s) + " outside the " +
                   std::to_string(n) + " rows");
     }
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) zeros.emplace_back(s + a, s + b, 0.0);
   }
-  SpMat A(n, n);
-  A.setFromTriplets(zeros.begin(), zeros.end());
-  A += H;
-  if (n == 0) return true;
-  const double max_diag = A.diagonal().cwiseAbs().maxCoeff();
+  if (block_start.empty()) return true;
+  // Each wanted 3×3 block must lie on the factor's pattern, on which the inverse is computed:
+  // its lower-triangle entries are put on H's pattern (an explicit zero where H has no entry;
+  // in the smoother every block is a parameter block, already dense in H).
+  for (int s : block_start) {
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b <= a; ++b) H.coeffRef(s + a, s + b) += 0.0;
+  }
+  H.makeCompressed();
+  const double max_diag = H.diagonal().cwiseAbs().maxCoeff();
 
-  Eigen::SimplicialLDLT<SpMat, Eigen::Lower> ldlt(A);
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(H);
+  H = SpMat();  // not needed any more: free it before the inversion's storage
   if (ldlt.info() != Eigen::Success) return false;
   const VecX d = ldlt.vectorD();
   for (int i = 0; i < n; ++i) {
@@ -48,6 +49,17 @@ bool SparseInverseDiagonalBlocks(const SpMat& H, const std::vector<int>& block_s
   const double* Lx = L.valuePtr();
   const int* Lnz = L.innerNonZeroPtr();  // null when compressed
   auto col_end = [&](int c) { return Lnz ? Lp[c] + Lnz[c] : Lp[c + 1]; };
+  const auto& perm = ldlt.permutationP().indices();
+  // The recursion's merge walks rely on each column's rows being strictly increasing and below
+  // the diagonal (how Eigen's up-looking factorisation stores them) and on a full permutation.
+  if (L.rows() != n || perm.size() != n) {
+    throw Error("SparseInverseDiagonalBlocks: unexpected factor layout (size)");
+  }
+  for (int c = 0; c < n; ++c) {
+    for (int q = Lp[c], prev = c; q < col_end(c); prev = Li[q], ++q) {
+      if (Li[q] <= prev) throw Error("SparseInverseDiagonalBlocks: unexpected factor layout");
+    }
+  }
 
   // Z' on the pattern of L (same positions) and its diagonal. Rows within a column are in
   // increasing order (the factorisation appends row k to each column it touches, k rising).
@@ -83,7 +95,6 @@ bool SparseInverseDiagonalBlocks(const SpMat& H, const std::vector<int>& block_s
   }
 
   // Read the blocks back through the permutation: original index o sits at P(o).
-  const auto& perm = ldlt.permutationP().indices();
   auto z_at = [&](int pa, int pb) {
     if (pa == pb) return Zd[pa];
     const int lo = std::min(pa, pb), hi = std::max(pa, pb);
@@ -142,7 +153,7 @@ bool TangentCovariances(ceres::Problem* problem, const std::vector<double*>& blo
         J.values.data());
     H = SpMat(Jm.transpose() * Jm);
   }
-  return SparseInverseDiagonalBlocks(H, starts, covariances);
+  return SparseInverseDiagonalBlocks(std::move(H), starts, covariances);
 }
 
 }  // namespace mimu::smoother::internal

@@ -34,11 +34,16 @@ class Problem;
 namespace mimu::smoother::internal {
 
 /// The 3×3 diagonal blocks of H⁻¹ at rows/columns block_start[b] .. block_start[b] + 2, for a
-/// symmetric H of which the lower triangle is read. Returns false (and leaves *blocks empty)
-/// when H is not numerically positive definite: a pivot of its LDLᵀ factor is not above
-/// 1e-14 of H's largest diagonal entry (a gauge freedom or an unobserved parameter).
-bool SparseInverseDiagonalBlocks(const Eigen::SparseMatrix<double>& H,
-                                 const std::vector<int>& block_start, std::vector<Mat3>* blocks);
+/// symmetric H of which the lower triangle is read (taken by value: pass it with std::move to
+/// spare a copy; it is freed once factorised). Returns false (and leaves *blocks empty) when H
+/// is not numerically positive definite: a pivot of its LDLᵀ factor is not above 1e-14 of H's
+/// largest diagonal entry (a gauge freedom or an unobserved parameter). That is a test of the
+/// pivots, not of the condition number: factorising H = JᵀJ squares J's condition number, so
+/// on a nearly singular problem the result is less accurate than a QR of J (measured: 2.6e-4
+/// relative with an accelerometer bias of prior std 1e3 m/s² on a 10 s static log; ≤ 6e-9 on
+/// every smoother configuration and simulated or BROAD log tried).
+bool SparseInverseDiagonalBlocks(Eigen::SparseMatrix<double> H, const std::vector<int>& block_start,
+                                 std::vector<Mat3>* blocks);
 
 /// The marginal covariance, in the tangent space of its manifold, of each parameter block in
 /// `blocks` (each of tangent size 3) of a problem at its solution: the diagonal blocks of

@@ -459,8 +459,8 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
       if (internal::TangentCovariances(&problem, blocks, p.num_threads, &knot_cov)) {
         for (Mat3& c : knot_cov) c *= 4.0;
       } else {
-        LOG(WARNING) << "smoother: orientation covariance is not available (rank-deficient "
-                        "problem)";
+        LOG(WARNING) << "smoother: orientation covariance is not available (the problem is "
+                        "rank-deficient or could not be evaluated)";
       }
     }
 

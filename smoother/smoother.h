@@ -218,12 +218,13 @@ struct SmootherParams {
   /// Initialisation filter (a filters::MakeFilter method name), default "mahony".
   std::string init_filter = "mahony";
   /// Compute the per-knot 3x3 orientation covariance: the marginals of the linearised problem
-  /// at the solution, by selected inversion (smoother/covariance.h), linear in the length: on
-  /// BROAD trial 07 (52 518 samples) 0.1 s on top of the smoothing (ceres::Covariance, same
-  /// values to 2e-11: 5 s, quadratic), a 1 h log at 100 Hz 9.5 s and 330 MB. As good as the
-  /// noise model: with the loose defaults it overstates the error (simulated A, E60: mean
-  /// normalised squared error 0.06–0.11 against 3); with the true noise of the simulator the
-  /// tilt part is consistent to within a factor of 2 (tests/smoother/sim_test.cc).
+  /// at the solution, by selected inversion (smoother/covariance.h), linear in the length. On
+  /// top of the smoothing: BROAD trial 07 (52 518 samples) about 0.1 s (ceres::Covariance, the
+  /// same values to 2e-11: 5 s, and quadratic); a 1 h log at 100 Hz 2–9 s (noisy VM) and 330 MB
+  /// (peak 1.2 GB). As good as the noise model: with the loose defaults it overstates the error
+  /// (simulated A, E60: mean normalised squared error 0.06–0.11 against 3); with the
+  /// simulator's true noise the tilt part is consistent to within a factor of 2
+  /// (tests/smoother/sim_test.cc).
   bool compute_covariance = false;
   bool verbose = false;
 

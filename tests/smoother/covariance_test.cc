@@ -97,6 +97,38 @@ TEST(SparseInverseTest, RankDeficientMatricesAreRefused) {
   EXPECT_FALSE(SparseInverseDiagonalBlocks(R, {0}, &blocks));
 }
 
+TEST(SparseInverseTest, RoundingPivotsOfAnUnobservedModeAreRefused) {
+  // Only differences w (x_{i+1} − x_i) are observed: the constant mode is free, but the LDLᵀ
+  // pivot that shows it is rounding noise, not an exact zero that the factorisation itself
+  // would report. With these weights it comes out positive (measured 1.3e-14, 1.1e-15 of the
+  // largest diagonal entry), so only the relative pivot threshold refuses it (with another
+  // rounding its sign may differ; either way it must be refused). A well-posed chain (one
+  // prior added) passes.
+  const int n = 60;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i + 1 < n; ++i) {
+    const double w = 0.3 + 0.22 * ((7 * i) % 13);
+    t.emplace_back(i, i, w * w);
+    t.emplace_back(i + 1, i + 1, w * w);
+    t.emplace_back(i + 1, i, -w * w);
+    t.emplace_back(i, i + 1, -w * w);
+  }
+  SpMat H(n, n);
+  H.setFromTriplets(t.begin(), t.end());
+  std::vector<Mat3> blocks;
+  EXPECT_FALSE(SparseInverseDiagonalBlocks(H, {0, 30}, &blocks));
+  H.coeffRef(0, 0) += 1e-3;
+  ASSERT_TRUE(SparseInverseDiagonalBlocks(H, {0, 30}, &blocks));
+  const Mat3 expect = Eigen::MatrixXd(H).inverse().block<3, 3>(30, 30);
+  EXPECT_LT((blocks[1] - expect).norm(), 1e-8 * expect.norm());
+}
+
+TEST(SparseInverseTest, NoBlocksWantedIsNothingToDo) {
+  std::vector<Mat3> blocks = {Mat3::Identity()};
+  EXPECT_TRUE(SparseInverseDiagonalBlocks(BandedWithGlobals(10, 3, 1, 8), {}, &blocks));
+  EXPECT_TRUE(blocks.empty());
+}
+
 TEST(SparseInverseTest, BlocksOutsideTheMatrixAreErrors) {
   const SpMat H = BandedWithGlobals(10, 3, 1, 6);
   std::vector<Mat3> blocks;

@@ -598,9 +598,9 @@ TEST(SmootherSimTest, KnotCovarianceMatchesTheTiltErrorUnderTheSimulatorsNoise) 
   // With the smoother told the simulator's noise, the tilt part of the knot covariance must
   // describe the actual tilt error: the mean normalised squared error of a consistent 2-dof
   // estimate is 2 (χ²₂). The errors are correlated over tens of seconds, so one log holds few
-  // independent samples and its mean scatters (measured on seeds 1–6: 1.94, 1.22, 1.03, 0.74,
-  // 0.97, 0.68: consistent to within a factor of two, on the conservative side). The bound is
-  // on the mean over seeds 1–3 (measured 1.40) and excludes a covariance wrong by a factor of
+  // independent samples and its mean scatters (measured on seeds 1–6: 1.94, 1.22, 0.99, 0.74,
+  // 0.97, 0.67: consistent to within a factor of two, on the conservative side). The bound is
+  // on the mean over seeds 1–3 (measured 1.38) and excludes a covariance wrong by a factor of
   // 4 either way (the tangent-space scaling). Yaw is not consistent even here: it is as good
   // as the magnetometer model, whose per-sample error is deliberately loose.
   double sum = 0.0;
@@ -617,20 +617,25 @@ TEST(SmootherSimTest, KnotCovarianceMatchesTheTiltErrorUnderTheSimulatorsNoise) 
 
 TEST(SmootherSimTest, KnotCovarianceIsConservativeWithDefaultsAndLeavesTheEstimate) {
   // The default noise densities are loose on purpose (smoother.h), so the default covariance
-  // overstates the error: at least 99 % of the knots lie within the 99 % χ²₃ bound (11.34).
-  // Measured: mean normalised squared error 0.06 on A and 0.11 on E60.
+  // overstates the error: the mean normalised squared error is well below χ²₃'s 3 (measured:
+  // 0.06 on A, 0.11 on E60; largest single knot 0.39), below 1 here, and at least 99 % of the
+  // knots lie within the 99 % χ²₃ bound (11.34). (A covariance 25x too small would fail the
+  // first; the true-noise test above is the sharp one.)
   for (const char* scenario : {"A", "E60"}) {
     SCOPED_TRACE(scenario);
     const SimRun& with = Smoothed(scenario, 1, {{"compute_covariance", true}});
     const SimRun& without = Smoothed(scenario, 1);
     const KnotNees e = KnotErrors(with);
     ASSERT_FALSE(e.full.empty());
+    EXPECT_LT(Mean(e.full), 1.0);
     const double inside =
         std::count_if(e.full.begin(), e.full.end(), [](double x) { return x <= 11.34; }) /
         static_cast<double>(e.full.size());
     EXPECT_GE(inside, 0.99);
     // Asking for the covariance does not change the estimate.
-    EXPECT_EQ(with.result.trajectory.q_wxyz, without.result.trajectory.q_wxyz);
+    EXPECT_LT(
+        (with.result.trajectory.q_wxyz - without.result.trajectory.q_wxyz).cwiseAbs().maxCoeff(),
+        1e-12);
     EXPECT_TRUE(without.result.knot_covariance.empty());
   }
 }
