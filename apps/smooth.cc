@@ -27,11 +27,11 @@ void Run(const SmoothOptions& o) {
   if (!o.covariance.empty()) params.compute_covariance = true;
   const smoother::SmootherResult r = smoother::Smooth(log, params);
   // Every output is checked before the first is written, so a failure leaves none behind.
+  // (Smooth() itself throws when Ceres finds no usable solution.)
   if (!o.covariance.empty() && r.knot_covariance.empty()) {
-    throw Error(o.covariance + ": the orientation covariance could not be computed (" +
-                (r.summary.usable ? "the problem is rank-deficient"
-                                  : "the solution is not usable: " + r.summary.brief_report) +
-                "); no output written");
+    throw Error(o.covariance +
+                ": the orientation covariance could not be computed (the problem is "
+                "rank-deficient or could not be evaluated); no output written");
   }
   io::WriteTrajectoryCsv(o.out, r.trajectory);
   io::Json summary = r.summary.ToJson();
