@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/conventions.h"
 #include "core/io/broad_mat.h"
 #include "core/io/csv.h"
 #include "core/signal.h"
@@ -353,6 +354,34 @@ TEST_F(CliTest, SmoothWritesTrajectorySummaryAndCovariance) {
   };
   ExpectOneLineErrors(dir_, cases);
   EXPECT_FALSE(std::filesystem::exists(bad_out));
+}
+
+TEST_F(CliTest, SmoothAppliesTheCalibrationFirst) {
+  // A gyro-bias calibration subtracts a constant from every gyro reading, so the smoother's
+  // own bias estimate must shift by exactly that constant and the orientation stay put (up to
+  // the bias prior's pull toward the initial filter's estimate; measured: 1.7e-5 rad/s and
+  // 0.005°).
+  const std::string imu = std::string(MIMU_SOURCE_DIR) + "/data/broad_excerpt/imu.csv";
+  const Vec3 b(0.01, -0.02, 0.005);
+  io::WriteFileAtomic(dir_ + "/cal.json",
+                      "{\"gyroscope\": {\"bias_rad_s\": [0.01, -0.02, 0.005]}}");
+  ASSERT_EQ(RunMimu(dir_, "smooth --input '" + imu + "' --out '" + dir_ + "/raw.csv'").code, 0);
+  ASSERT_EQ(RunMimu(dir_, "smooth --input '" + imu + "' --calibration '" + dir_ +
+                              "/cal.json' --out '" + dir_ + "/cal.csv'")
+                .code,
+            0);
+  const Trajectory raw = io::ReadTrajectoryCsv(dir_ + "/raw.csv");
+  const Trajectory cal = io::ReadTrajectoryCsv(dir_ + "/cal.csv");
+  ASSERT_EQ(raw.size(), cal.size());
+  ASSERT_TRUE(raw.has_bias() && cal.has_bias());
+  double bias_err = 0.0, angle_deg = 0.0;
+  for (int k = 0; k < raw.size(); ++k) {
+    const Vec3 shift = (raw.gyr_bias.row(k) - cal.gyr_bias.row(k)).transpose();
+    bias_err = std::max(bias_err, (shift - b).cwiseAbs().maxCoeff());
+    angle_deg = std::max(angle_deg, AngleBetween(raw.q(k), cal.q(k)) * kRadToDeg);
+  }
+  EXPECT_LT(bias_err, 1e-4);
+  EXPECT_LT(angle_deg, 0.05);
 }
 
 TEST_F(CliTest, ConvertSampleRangeKeepsOriginalTimestamps) {
