@@ -74,10 +74,10 @@ void Run(const SmoothOptions& o) {
     std::cout << ")\n";
   }
   if (r.summary.soft_iron_estimated) {
-    const Mat3& a = r.summary.soft_iron;
-    std::cout << "joint soft iron A (readings corrected as A (m - b)) [[" << a(0, 0) << ", "
-              << a(0, 1) << ", " << a(0, 2) << "], [" << a(1, 0) << ", " << a(1, 1) << ", "
-              << a(1, 2) << "], [" << a(2, 0) << ", " << a(2, 1) << ", " << a(2, 2) << "]]\n";
+    const Eigen::IOFormat rows(Eigen::StreamPrecision, Eigen::DontAlignCols, ", ", ", ", "[", "]",
+                               "[", "]");
+    std::cout << "joint soft iron A (readings corrected as A (m - b)) "
+              << r.summary.soft_iron.format(rows) << "\n";
   }
   std::cout << r.summary.brief_report << "\n";
 }

@@ -539,6 +539,12 @@ int Run(int argc, char** argv) {
               << " samples the smoother kept, rms residual " << FormatNumber(fit.rms_residual, 2)
               << " uT" << (fit.ok ? "" : "; no fit: orientations too alike") << "):\n"
               << h.Format();
+    if (hard_iron_trial == kHardIronTrials[0]) {
+      std::cout << "Issue 5 target: with the joint hard iron, " << hard_iron_trial
+                << " beats itself without it: " << FormatNumber(on.metrics.all.total_deg, kDeg)
+                << " vs " << FormatNumber(off.metrics.all.total_deg, kDeg) << " deg total -> "
+                << (on.metrics.all.total_deg < off.metrics.all.total_deg ? "yes" : "NO") << "\n";
+    }
     jhard_all[hard_iron_trial] = jhard;
   }
 

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "core/conventions.h"
 #include "core/error.h"
 #include "core/io/csv.h"
 #include "eval/metrics.h"
@@ -114,7 +115,7 @@ int SmoothFile(const std::string& in, const std::string& out, bool covariance) {
     double yaw_var = 0.0;
     for (const mimu::Mat3& c : r.knot_covariance) yaw_var += c(2, 2);
     std::cout << "  knot covariance for all " << r.knot_covariance.size() << " knots; mean yaw std "
-              << std::sqrt(yaw_var / r.knot_covariance.size()) * 57.29578 << " deg\n";
+              << std::sqrt(yaw_var / r.knot_covariance.size()) * mimu::kRadToDeg << " deg\n";
   }
   return 0;
 }
