@@ -68,28 +68,29 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 }
 
 /// Part 1–4: the simulated test.
-nlohmann::json RunSimulated(const DemoOptions& o, uint64_t seed, const std::string& out_dir) {
+nlohmann::json RunSimulated(sim::Scenario test, uint64_t seed, const std::string& out_dir) {
+  const std::string name = sim::ScenarioName(test);
   const std::string dir = MakeDir(std::filesystem::path(out_dir) / "sim");
-  const sim::SimOutput sim = eval::SimulatePaperTest(o.scenario, seed);
+  const sim::SimOutput sim = eval::SimulatePaperTest(name, seed);
   sim::WriteScenario(sim, dir);
   const std::string calib_path = dir + "/calibration.json";
   io::WriteJsonFile(calib_path, io::ToJson(sim.true_calibration));
   const ImuLog calibrated = eval::CalibratedLog(sim);
-  std::cout << "1. simulated test " << o.scenario << " (seed " << seed << "): " << sim.imu.size()
+  std::cout << "1. simulated test " << name << " (seed " << seed << "): " << sim.imu.size()
             << " samples at " << sim.params.rate_hz << " Hz over "
             << sim.imu.t[sim.imu.size() - 1] - sim.imu.t[0] << " s, " << sim.events.size()
             << " magnetic disturbance episode(s) -> " << dir << "\n"
             << "2. calibrated with the simulator's TRUE calibration (" << calib_path
             << "); calibrating from the log itself comes in a later issue\n"
             << "3. smoother and every filter on the calibrated log"
-            << (o.scenario[0] == 'E' ? " (filters with the test's 0.05 a.u. rejection)" : "")
+            << (sim::IsTestE(test) ? " (filters with the test's 0.05 a.u. rejection)" : "")
             << "\n";
 
   eval::TextTable t(
       {"method", "roll", "pitch", "yaw", "total", "heading", "incl.", "rating", "runtime [s]"});
   nlohmann::json methods = nlohmann::json::array();
   for (const std::string& method : eval::EstimatorMethods()) {
-    const nlohmann::json params = eval::ProtocolParams(o.scenario, method, {});
+    const nlohmann::json params = eval::ProtocolParams(name, method, {});
     const eval::LogEstimator est = eval::MakeEstimator(method, params);
     const auto start = std::chrono::steady_clock::now();
     const Trajectory traj = est(calibrated);
@@ -111,12 +112,12 @@ nlohmann::json RunSimulated(const DemoOptions& o, uint64_t seed, const std::stri
   }
   std::cout << "4. scores against the simulated truth: RMSE over all samples (deg); rating per "
                "Fan et al. 2018 Table 5 on the largest of roll/pitch/yaw"
-            << (o.scenario == "B" || o.scenario == "C" || o.scenario == "D"
-                    ? " (here: " + eval::HeadlineDescription(eval::HeadlineOf(o.scenario)) + ")"
+            << (eval::HeadlineOf(test) != eval::Headline::kMaxRmse
+                    ? " (here: " + eval::HeadlineDescription(eval::HeadlineOf(test)) + ")"
                     : "")
             << "\n\n"
             << t.Format() << "\n";
-  return {{"scenario", o.scenario},
+  return {{"scenario", name},
           {"seed", seed},
           {"samples", sim.imu.size()},
           {"calibration", "simulator's true calibration (" + calib_path + ")"},
@@ -174,13 +175,13 @@ nlohmann::json RunExcerpt(const std::string& out_dir) {
 void Run(const DemoOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const uint64_t seed = ParseSeed(o.seed);
-  eval::HeadlineOf(o.scenario);  // throws on an unknown test name
+  const sim::Scenario test = sim::ParsePaperTest(o.scenario);  // throws on an unknown name
   // Absolute, so the paths in summary.json hold from anywhere.
   const std::string out_dir = MakeDir(std::filesystem::absolute(o.out_dir).lexically_normal());
   std::cout << "mimu demo: simulate -> calibrate -> smooth + filters -> score (outputs in "
             << out_dir << ")\n\n";
   nlohmann::json summary;
-  summary["simulated"] = RunSimulated(o, seed, out_dir);
+  summary["simulated"] = RunSimulated(test, seed, out_dir);
   summary["broad_excerpt"] = RunExcerpt(out_dir);
   summary["total_time_s"] = SecondsSince(start);
   const std::string summary_path = (std::filesystem::path(out_dir) / "summary.json").string();

@@ -8,6 +8,7 @@
 #include "apps/commands.h"
 #include "core/error.h"
 #include "core/io/json_io.h"
+#include "sim/scenario_json.h"
 #include "sim/scenarios.h"
 
 namespace mimu::apps {
@@ -20,10 +21,13 @@ struct SimulateOptions {
 };
 
 void Run(const SimulateOptions& o) {
-  const io::Json params = o.params.empty() ? io::Json::object() : io::ReadJsonFile(o.params);
+  const io::Json json = o.params.empty() ? io::Json::object() : io::ReadJsonFile(o.params);
+  const sim::Scenario scenario = sim::ParseScenario(o.scenario);  // CLI11 checked the name
+  sim::SimParams params = sim::DefaultSimParams(scenario);
   sim::SimOutput out;
   try {
-    out = sim::RunScenario(o.scenario, o.seed, params, o.duration_s);
+    sim::ApplyParamsJson(json, &params);
+    out = sim::RunScenario(scenario, o.seed, params, o.duration_s);
   } catch (const Error& e) {
     throw Error((o.params.empty() ? std::string() : o.params + ": ") + e.what());
   }

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "eval/tables.h"
+#include "sim/scenario_json.h"
 
 namespace mimu::eval {
 namespace {
@@ -17,16 +18,6 @@ constexpr int kDegDecimals = 2;
 constexpr int kRuntimeDecimals = 3;
 constexpr const char* kAngleNames[3] = {"roll", "pitch", "yaw"};
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-bool IsTestE(const std::string& test) { return !test.empty() && test[0] == 'E'; }
-
-void CheckTest(const std::string& test) {
-  const auto& names = PaperTestNames();
-  if (std::find(names.begin(), names.end(), test) != names.end()) return;
-  std::string list;
-  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-  throw Error("unknown paper test '" + test + "' (known: " + list + ")");
-}
 
 bool UsesWindow(Headline h) { return h != Headline::kMaxRmse; }
 
@@ -95,17 +86,21 @@ const char* RatingName(Rating r) {
   return "-";
 }
 
-const std::vector<std::string>& PaperTestNames() {
-  static const std::vector<std::string> names = {"A", "B", "C", "D", "E10", "E30", "E60"};
-  return names;
+const std::vector<std::string>& PaperTestNames() { return sim::PaperTestNames(); }
+
+Headline HeadlineOf(sim::Scenario test) {
+  switch (test) {
+    case sim::Scenario::kB:
+      return Headline::kRollPitchMaxDeviation;
+    case sim::Scenario::kC:
+    case sim::Scenario::kD:
+      return Headline::kYawMaxDeviation;
+    default:
+      return Headline::kMaxRmse;
+  }
 }
 
-Headline HeadlineOf(const std::string& test) {
-  CheckTest(test);
-  if (test == "B") return Headline::kRollPitchMaxDeviation;
-  if (test == "C" || test == "D") return Headline::kYawMaxDeviation;
-  return Headline::kMaxRmse;
-}
+Headline HeadlineOf(const std::string& test) { return HeadlineOf(sim::ParsePaperTest(test)); }
 
 std::string HeadlineDescription(Headline h) {
   switch (h) {
@@ -121,13 +116,13 @@ std::string HeadlineDescription(Headline h) {
 
 nlohmann::json ProtocolParams(const std::string& test, const std::string& method,
                               const nlohmann::json& params) {
-  CheckTest(test);
+  const sim::Scenario scenario = sim::ParsePaperTest(test);
   nlohmann::json out = params.is_null() ? nlohmann::json::object() : params;
   if (method == kSmootherMethod) return out;
   if (!out.is_object()) return out;  // MakeEstimator reports the type error
-  if (test == "B") {
+  if (scenario == sim::Scenario::kB) {
     out.merge_patch({{"mag_rejection", {{"enabled", false}}}});
-  } else if (IsTestE(test)) {
+  } else if (sim::IsTestE(scenario)) {
     out.merge_patch({{"mag_rejection", {{"enabled", true}, {"magnitude_threshold", 0.05}}}});
   }
   return out;
@@ -180,15 +175,17 @@ bool DisturbanceWindow(const sim::SimOutput& sim, double* t0, double* t1) {
 
 sim::SimOutput SimulatePaperTest(const std::string& test, uint64_t seed,
                                  const PaperTestOptions& options) {
-  CheckTest(test);
-  return sim::RunScenario(test, seed, options.sim_params, options.duration_s);
+  const sim::Scenario scenario = sim::ParsePaperTest(test);
+  sim::SimParams params = sim::DefaultSimParams(scenario);
+  sim::ApplyParamsJson(options.sim_params, &params);
+  return sim::RunScenario(scenario, seed, params, options.duration_s);
 }
 
 ImuLog CalibratedLog(const sim::SimOutput& sim) { return sim.true_calibration.Apply(sim.imu); }
 
 PaperTestResult ScorePaperTest(const sim::SimOutput& sim, const Trajectory& estimate,
                                const PaperTestOptions& options) {
-  const std::string& test = sim.scenario;
+  const std::string test = sim::ScenarioName(sim.scenario);
   PaperTestResult r;
   r.test = test;
   r.seed = sim.seed;
@@ -243,7 +240,7 @@ PaperTestResult RunPaperTest(const std::string& test, uint64_t seed, const LogEs
 PaperTestResult RunPaperTestMethod(const sim::SimOutput& sim, const std::string& method,
                                    const nlohmann::json& params, const PaperTestOptions& options) {
   const nlohmann::json p =
-      options.apply_protocol ? ProtocolParams(sim.scenario, method, params) : params;
+      options.apply_protocol ? ProtocolParams(sim::ScenarioName(sim.scenario), method, params) : params;
   PaperTestResult r = RunPaperTest(sim, MakeEstimator(method, p), options);
   r.method = method;
   return r;
@@ -347,7 +344,7 @@ PaperEvaluation EvaluatePaperTests(const PaperEvaluationSpec& spec) {
   if (spec.tests.empty()) throw Error("no paper test selected");
   if (spec.methods.empty()) throw Error("no method selected");
   if (spec.seeds.empty()) throw Error("no seed selected");
-  for (const auto& t : spec.tests) CheckTest(t);
+  for (const auto& t : spec.tests) sim::ParsePaperTest(t);
   for (const auto& [method, unused] : spec.params) {
     if (std::find(spec.methods.begin(), spec.methods.end(), method) == spec.methods.end()) {
       throw Error("params given for method '" + method + "', which is not selected");

@@ -79,7 +79,7 @@ const char* RatingName(Rating r);
 // ---------------------------------------------------------------------------------------------
 // Tests.
 
-/// The tests of the paper, in its order: A, B, C, D, E10, E30, E60.
+/// The tests of the paper, in its order: A, B, C, D, E10, E30, E60 (sim::PaperTestNames()).
 const std::vector<std::string>& PaperTestNames();
 
 /// Which figure a test's rating is based on (see the header comment).
@@ -88,6 +88,7 @@ enum class Headline {
   kRollPitchMaxDeviation,  ///< max(roll, pitch) max deviation over the window (B)
   kYawMaxDeviation,        ///< yaw max deviation over the window (C, D)
 };
+Headline HeadlineOf(sim::Scenario test);
 /// Throws mimu::Error for a name not in PaperTestNames().
 Headline HeadlineOf(const std::string& test);
 /// A short description of the headline, e.g. "max roll/pitch/yaw RMSE".

@@ -4,7 +4,9 @@ add_library(mimu_sim
   mocap.cc
   motion.cc
   random.cc
+  scenario_id.cc
   scenario_io.cc
+  scenario_json.cc
   scenarios.cc
   sensors.cc
 )

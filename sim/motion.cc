@@ -85,7 +85,7 @@ void MotionPlan::Static(double duration_s) {
   Append(s);
 }
 
-void MotionPlan::ManualRotation(double duration_s, double rms_speed_rad_s, bool sway) {
+void MotionPlan::ManualRotation(double duration_s, double rms_speed_rad_s, Sway sway) {
   CHECK_GT(duration_s, 0.0);
   Segment s;
   s.kind = Kind::kManual;
@@ -101,7 +101,7 @@ void MotionPlan::ManualRotation(double duration_s, double rms_speed_rad_s, bool 
   }
   const double scale = power > 0.0 ? rms_speed_rad_s / std::sqrt(power) : 0.0;
   for (int j = 0; j < s.harmonics; ++j) s.coeff[j] *= scale;
-  s.sway = sway && params_.sway_amplitude_m > 0.0;
+  s.sway = sway == Sway::kOn && params_.sway_amplitude_m > 0.0;
   for (int i = 0; i < 3; ++i) {
     // Draw even when sway is off so toggling it does not shift later draws.
     s.sway_amp[i] = params_.sway_amplitude_m * rng_.Uniform(0.5, 1.0);

@@ -83,11 +83,15 @@ class MotionPlan {
   double duration() const { return end_time_; }
   const Vec3& current_position() const { return base_pos_; }
 
+  /// Hand sway of a manual rotation: small translations of the hand while it rotates
+  /// (MotionParams sway_*), which move the sensor through a field gradient.
+  enum class Sway { kOff, kOn };
+
   /// Holds still for `duration_s`.
   void Static(double duration_s);
   /// Manual-like rotation: a sum of random sinusoids per axis (MotionParams band) with RMS
-  /// angular speed `rms_speed_rad_s`, faded in and out; optionally with hand sway.
-  void ManualRotation(double duration_s, double rms_speed_rad_s, bool sway);
+  /// angular speed `rms_speed_rad_s`, faded in and out; with or without hand sway.
+  void ManualRotation(double duration_s, double rms_speed_rad_s, Sway sway);
   /// Rotation by a body-frame rotation vector with a minimum-jerk angle profile (zero rate and
   /// angular acceleration at both ends): q_end = q_start ⊗ Exp(rotvec_body).
   void RotateBy(const Vec3& rotvec_body, double duration_s);

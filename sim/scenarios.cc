@@ -8,14 +8,10 @@
 #include <utility>
 
 #include "core/error.h"
-#include "core/io/json_io.h"
-#include "core/params_json.h"
 #include "sim/random.h"
 
 namespace mimu::sim {
 namespace {
-
-using Json = nlohmann::json;
 
 // Default number of mocap markers where a scenario simulates them (A, alignment).
 constexpr int kDefaultMarkers = 4;
@@ -34,18 +30,6 @@ constexpr double kP2SourceMaxAzimuthDeg = 70.0;
 constexpr uint64_t kGeometryTag = 0x5EED;
 // Minimum duration of a calibration rotation, s.
 constexpr double kMinCalibrationMoveS = 0.8;
-
-bool IsTestE(const std::string& name, double* rotation_s) {
-  if (name == "E10")
-    *rotation_s = 10.0;
-  else if (name == "E30")
-    *rotation_s = 30.0;
-  else if (name == "E60")
-    *rotation_s = 60.0;
-  else
-    return false;
-  return true;
-}
 
 Vec3 DirectionFromAngles(double azimuth_rad, double elevation_rad) {
   return Vec3(std::cos(elevation_rad) * std::sin(azimuth_rad),
@@ -79,31 +63,41 @@ void FillEventField(const MagneticEnvironment& env, const Vec3& pos, Disturbance
   e->heading_change_deg = WrapAngle((HeadingDeg(h) - HeadingDeg(h0)) * kDegToRad) * kRadToDeg;
 }
 
-// A source approaching along a ray from `pos` in direction u: far -> near over approach_s,
-// held, and (if retreat_s > 0) back to far. Returns the event.
-DisturbanceEvent AddApproach(const std::string& label, const Vec3& moment, const Vec3& pos,
-                             const Vec3& u, double t_start, double approach_s, double near_m,
-                             double far_m, double hold_s, double retreat_s, bool persists,
-                             MagneticEnvironment* env) {
+// A source moved along a ray from `pos` in direction u: from far_m to near_m over approach_s
+// starting at start_s, then either left there (kStays) or held for hold_s and taken back to
+// far_m over retreat_s (kRetreats).
+struct Approach {
+  enum class End { kRetreats, kStays };
+  std::string label;
+  Vec3 moment_am2 = Vec3::Zero();
+  Vec3 pos = Vec3::Zero();
+  Vec3 u = Vec3::UnitX();
+  double start_s = 0.0, approach_s = 0.0, near_m = 0.0, far_m = 0.0;
+  End end = End::kRetreats;
+  double hold_s = 0.0, retreat_s = 0.0;  ///< kRetreats only
+};
+
+// Adds the approaching source to env and returns its event.
+DisturbanceEvent AddApproach(const Approach& a, MagneticEnvironment* env) {
   DipoleSource s;
-  s.label = label;
-  s.moment_am2 = moment;
-  s.anchor_enu_m = pos;
-  s.direction_enu = u;
-  const double t_full = t_start + approach_s;
-  s.distance_keys = {{t_start, far_m}, {t_full, near_m}};
+  s.label = a.label;
+  s.moment_am2 = a.moment_am2;
+  s.anchor_enu_m = a.pos;
+  s.direction_enu = a.u;
+  const double t_full = a.start_s + a.approach_s;
+  s.distance_keys = {{a.start_s, a.far_m}, {t_full, a.near_m}};
   DisturbanceEvent e;
-  e.label = label;
-  e.start_s = t_start;
+  e.label = a.label;
+  e.start_s = a.start_s;
   e.full_s = t_full;
-  s.present_from_s = t_start;
-  if (persists) {
+  s.present_from_s = a.start_s;
+  if (a.end == Approach::End::kStays) {
     e.release_s = e.end_s = std::numeric_limits<double>::infinity();
   } else {
-    e.release_s = t_full + hold_s;
-    e.end_s = e.release_s + retreat_s;
-    s.distance_keys.emplace_back(e.release_s, near_m);
-    s.distance_keys.emplace_back(e.end_s, far_m);
+    e.release_s = t_full + a.hold_s;
+    e.end_s = e.release_s + a.retreat_s;
+    s.distance_keys.emplace_back(e.release_s, a.near_m);
+    s.distance_keys.emplace_back(e.end_s, a.far_m);
     s.present_until_s = e.end_s;
   }
   env->Add(s);
@@ -117,7 +111,8 @@ void BuildA(const SimParams& p, Rng* geo, MotionPlan* plan) {
   bool fast = geo->Uniform() < 0.5;
   while (t < a.motion_s - 1e-9) {
     const double dur = std::min(geo->Uniform(a.min_rotation_s, a.max_rotation_s), a.motion_s - t);
-    plan->ManualRotation(dur, (fast ? a.fast_speed_dps : a.slow_speed_dps) * kDegToRad, true);
+    plan->ManualRotation(dur, (fast ? a.fast_speed_dps : a.slow_speed_dps) * kDegToRad,
+                         MotionPlan::Sway::kOn);
     fast = !fast;
     t += dur;
     if (t >= a.motion_s - 1e-9) break;
@@ -128,48 +123,64 @@ void BuildA(const SimParams& p, Rng* geo, MotionPlan* plan) {
   plan->Static(a.final_static_s);
 }
 
+// An approach to the sensor at P1 along a random ray whose source produces `target` at
+// target.distance_m (the closest point); the caller sets the timing.
+Approach TowardsSensor(const SimParams& p, const DisturbanceTarget& target, Rng* geo) {
+  Approach a;
+  a.pos = p.scenario.position_enu_m;
+  a.u = RandomApproachDirection(geo);
+  a.moment_am2 = MomentForTarget(p.field, target, a.u);
+  a.near_m = target.distance_m;
+  return a;
+}
+
 void BuildB(const SimParams& p, Rng* geo, MotionPlan* plan, MagneticEnvironment* env,
             std::vector<DisturbanceEvent>* events) {
   const TestBParams& b = p.scenario.b;
-  const Vec3 pos = p.scenario.position_enu_m;
   const double cycle = b.approach_s + b.hold_s + b.retreat_s + b.pause_s;
   plan->Static(b.init_static_s + b.approaches * cycle + b.final_static_s);
-  const Vec3 u = RandomApproachDirection(geo);
   // One magnet: its moment gives the target field at the nominal closest distance.
-  const Vec3 m = MomentForTarget(p.field, b.peak, u);
+  Approach a = TowardsSensor(p, b.peak, geo);
+  a.approach_s = b.approach_s;
+  a.far_m = b.far_distance_m;
+  a.hold_s = b.hold_s;
+  a.retreat_s = b.retreat_s;
   for (int i = 0; i < b.approaches; ++i) {
-    const double near = b.peak.distance_m * (1.0 + b.distance_spread * geo->Uniform());
-    DisturbanceEvent e = AddApproach("magnet approach " + std::to_string(i + 1), m, pos, u,
-                                     b.init_static_s + i * cycle, b.approach_s, near,
-                                     b.far_distance_m, b.hold_s, b.retreat_s, false, env);
-    events->push_back(e);
+    a.label = "magnet approach " + std::to_string(i + 1);
+    a.start_s = b.init_static_s + i * cycle;
+    a.near_m = b.peak.distance_m * (1.0 + b.distance_spread * geo->Uniform());
+    events->push_back(AddApproach(a, env));
   }
-  for (auto& e : *events) FillEventField(*env, pos, &e);
+  for (auto& e : *events) FillEventField(*env, a.pos, &e);
 }
 
 void BuildC(const SimParams& p, Rng* geo, MotionPlan* plan, MagneticEnvironment* env,
             std::vector<DisturbanceEvent>* events) {
   const TestCParams& c = p.scenario.c;
-  const Vec3 pos = p.scenario.position_enu_m;
   plan->Static(c.duration_s);
-  const Vec3 u = RandomApproachDirection(geo);
-  const Vec3 m = MomentForTarget(p.field, c.hold, u);
-  events->push_back(AddApproach("iron object", m, pos, u, c.onset_s, c.approach_s,
-                                c.hold.distance_m, c.far_distance_m, 0.0, 0.0, true, env));
-  FillEventField(*env, pos, &events->back());
+  Approach a = TowardsSensor(p, c.hold, geo);
+  a.label = "iron object";
+  a.start_s = c.onset_s;
+  a.approach_s = c.approach_s;
+  a.far_m = c.far_distance_m;
+  a.end = Approach::End::kStays;
+  events->push_back(AddApproach(a, env));
+  FillEventField(*env, a.pos, &events->back());
 }
 
 void BuildD(const SimParams& p, Rng* geo, MotionPlan* plan, MagneticEnvironment* env,
             std::vector<DisturbanceEvent>* events) {
   const TestDParams& d = p.scenario.d;
-  const Vec3 pos = p.scenario.position_enu_m;
   plan->Static(d.onset_s + d.approach_s + d.hold_s + d.retreat_s + d.final_static_s);
-  const Vec3 u = RandomApproachDirection(geo);
-  const Vec3 m = MomentForTarget(p.field, d.hold, u);
-  events->push_back(AddApproach("small iron object", m, pos, u, d.onset_s, d.approach_s,
-                                d.hold.distance_m, d.far_distance_m, d.hold_s, d.retreat_s, false,
-                                env));
-  FillEventField(*env, pos, &events->back());
+  Approach a = TowardsSensor(p, d.hold, geo);
+  a.label = "small iron object";
+  a.start_s = d.onset_s;
+  a.approach_s = d.approach_s;
+  a.far_m = d.far_distance_m;
+  a.hold_s = d.hold_s;
+  a.retreat_s = d.retreat_s;
+  events->push_back(AddApproach(a, env));
+  FillEventField(*env, a.pos, &events->back());
 }
 
 void BuildE(const SimParams& p, double rotation_s, Rng* geo, MotionPlan* plan,
@@ -177,7 +188,7 @@ void BuildE(const SimParams& p, double rotation_s, Rng* geo, MotionPlan* plan,
   const TestEParams& e = p.scenario.e;
   plan->Static(e.init_static_s);
   plan->MoveTo(e.p2_enu_m, e.move_s);
-  plan->ManualRotation(rotation_s, e.speed_dps * kDegToRad, true);
+  plan->ManualRotation(rotation_s, e.speed_dps * kDegToRad, MotionPlan::Sway::kOn);
   plan->MoveTo(e.p1_enu_m, e.move_s);
   plan->Static(e.final_static_s);
 
@@ -268,7 +279,58 @@ void BuildAlignment(const SimParams& p, Rng* geo, MotionPlan* plan) {
   }
 }
 
-void CheckParams(const SimParams& p) {
+// Appends the scenario's motion and magnetic sources to plan and env.
+void BuildScenario(Scenario scenario, const SimParams& p, const Quat& q0, Rng* geo,
+                   MotionPlan* plan, MagneticEnvironment* env,
+                   std::vector<DisturbanceEvent>* events) {
+  switch (scenario) {
+    case Scenario::kA:
+      return BuildA(p, geo, plan);
+    case Scenario::kB:
+      return BuildB(p, geo, plan, env, events);
+    case Scenario::kC:
+      return BuildC(p, geo, plan, env, events);
+    case Scenario::kD:
+      return BuildD(p, geo, plan, env, events);
+    case Scenario::kE10:
+    case Scenario::kE30:
+    case Scenario::kE60:
+      return BuildE(p, InfoOf(scenario).e_rotation_s, geo, plan, env, events);
+    case Scenario::kCalibration:
+      return BuildCalibration(p, q0, geo, plan);
+    case Scenario::kAlignment:
+      return BuildAlignment(p, geo, plan);
+  }
+}
+
+// The truth trajectory: q_ES and gyro bias at the IMU timestamps plus the true field in the
+// IMU frame, the disturbance flag, the position and the rest flag (SimOutput::truth).
+Trajectory TruthTrajectory(const TrueMotion& mo, const MatX3& field_sensor, const VecX& disturbed,
+                           const MatX3& gyr_bias) {
+  Trajectory tr;
+  tr.t = mo.t;
+  tr.q_wxyz = mo.q_wxyz;
+  tr.gyr_bias = gyr_bias;
+  tr.extra.Set("mag_true_x", field_sensor.col(0));
+  tr.extra.Set("mag_true_y", field_sensor.col(1));
+  tr.extra.Set("mag_true_z", field_sensor.col(2));
+  tr.extra.Set("mag_disturbed", disturbed);
+  tr.extra.Set("pos_x", mo.pos_enu.col(0));
+  tr.extra.Set("pos_y", mo.pos_enu.col(1));
+  tr.extra.Set("pos_z", mo.pos_enu.col(2));
+  tr.extra.Set("rest", mo.rest);
+  return tr;
+}
+
+}  // namespace
+
+SimParams DefaultSimParams(Scenario scenario) {
+  SimParams p;
+  if (InfoOf(scenario).default_markers) p.mocap.num_markers = kDefaultMarkers;
+  return p;
+}
+
+void CheckSimParams(const SimParams& p) {
   auto require = [](bool ok, const std::string& what) {
     if (!ok) throw Error("params: " + what);
   };
@@ -293,105 +355,25 @@ void CheckParams(const SimParams& p) {
   }
 }
 
-Json Num(double v) { return std::abs(v) < 1e299 ? Json(v) : Json(); }  // null for ±inf
-
-Json EventsJson(const std::vector<DisturbanceEvent>& events) {
-  Json a = Json::array();
-  for (const auto& e : events) {
-    a.push_back({{"label", e.label},
-                 {"start_s", Num(e.start_s)},
-                 {"full_s", Num(e.full_s)},
-                 {"release_s", Num(e.release_s)},
-                 {"end_s", Num(e.end_s)},
-                 {"magnitude_ratio", e.magnitude_ratio},
-                 {"dip_change_deg", e.dip_change_deg},
-                 {"heading_change_deg", e.heading_change_deg}});
-  }
-  return a;
+SimOutput RunScenario(Scenario scenario, uint64_t seed, double duration_s) {
+  return RunScenario(scenario, seed, DefaultSimParams(scenario), duration_s);
 }
 
-Json DipolesJson(const MagneticEnvironment& env) {
-  Json a = Json::array();
-  for (const auto& d : env.dipoles()) {
-    Json keys = Json::array();
-    for (const auto& k : d.distance_keys) keys.push_back({k.first, k.second});
-    a.push_back({{"label", d.label},
-                 {"moment_am2", io::ToJson(d.moment_am2)},
-                 {"anchor_enu_m", io::ToJson(d.anchor_enu_m)},
-                 {"direction_enu", io::ToJson(d.direction_enu)},
-                 {"distance_keys_s_m", keys},
-                 {"present_from_s", Num(d.present_from_s)},
-                 {"present_until_s", Num(d.present_until_s)}});
-  }
-  return a;
-}
-
-}  // namespace
-
-const std::vector<std::string>& ScenarioNames() {
-  static const std::vector<std::string> kNames = {"A",   "B",   "C",           "D",        "E10",
-                                                  "E30", "E60", "calibration", "alignment"};
-  return kNames;
-}
-
-SimParams DefaultSimParams(const std::string& name) {
-  const auto& names = ScenarioNames();
-  if (std::find(names.begin(), names.end(), name) == names.end()) {
-    std::string list;
-    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-    throw Error("unknown scenario '" + name + "' (expected one of " + list + ")");
-  }
-  SimParams p;
-  if (name == "A" || name == "alignment") p.mocap.num_markers = kDefaultMarkers;
-  return p;
-}
-
-void ApplyParamsJson(const Json& j, SimParams* p) {
-  io::ReadParams(j, "params", p);
-  CheckParams(*p);
-}
-
-Json SimParamsToJson(const SimParams& p) { return io::WriteParams(p); }
-
-SimOutput RunScenario(const std::string& name, uint64_t seed, const Json& params,
-                      double duration_s) {
-  SimParams p = DefaultSimParams(name);
-  ApplyParamsJson(params, &p);
-  return RunScenario(name, seed, p, duration_s);
-}
-
-SimOutput RunScenario(const std::string& name, uint64_t seed, const SimParams& p,
-                      double duration_s) {
-  DefaultSimParams(name);  // validates the name
-  CheckParams(p);
-  const uint64_t tag = HashTag(name);
+SimOutput RunScenario(Scenario scenario, uint64_t seed, const SimParams& p, double duration_s) {
+  CheckSimParams(p);
+  const uint64_t tag = HashTag(ScenarioName(scenario));
   Rng geo(seed, Stream::kMotion, tag ^ kGeometryTag);
-  double e_rotation_s = 0.0;
-  const bool is_e = IsTestE(name, &e_rotation_s);
-  const Vec3 start = is_e ? p.scenario.e.p1_enu_m : p.scenario.position_enu_m;
+  const Vec3 start = IsTestE(scenario) ? p.scenario.e.p1_enu_m : p.scenario.position_enu_m;
   const Quat q0 = RandomTableOrientation(p.motion, &geo);
 
   MotionPlan plan(p.motion, start, seed, tag);
   MagneticEnvironment env(p.field);
   std::vector<DisturbanceEvent> events;
-  if (name == "A")
-    BuildA(p, &geo, &plan);
-  else if (name == "B")
-    BuildB(p, &geo, &plan, &env, &events);
-  else if (name == "C")
-    BuildC(p, &geo, &plan, &env, &events);
-  else if (name == "D")
-    BuildD(p, &geo, &plan, &env, &events);
-  else if (is_e)
-    BuildE(p, e_rotation_s, &geo, &plan, &env, &events);
-  else if (name == "calibration")
-    BuildCalibration(p, q0, &geo, &plan);
-  else
-    BuildAlignment(p, &geo, &plan);
+  BuildScenario(scenario, p, q0, &geo, &plan, &env, &events);
 
   const double duration = duration_s > 0.0 ? duration_s : plan.duration();
   SimOutput out;
-  out.scenario = name;
+  out.scenario = scenario;
   out.seed = seed;
   out.params = p;
   out.motion = plan.Sample(p.rate_hz, duration, q0);
@@ -402,6 +384,7 @@ SimOutput RunScenario(const std::string& name, uint64_t seed, const SimParams& p
     if (!std::isfinite(e.release_s)) e.release_s = e.end_s = mo.t[n - 1];
   }
   out.events = events;
+  out.dipoles = env.dipoles();
 
   // True local field in the IMU frame and the disturbance flag.
   MatX3 field_sensor(n, 3);
@@ -423,64 +406,7 @@ SimOutput RunScenario(const std::string& name, uint64_t seed, const SimParams& p
   out.mocap = SimulateMocap(p.mocap, out.mocap_setup, mo, plan, seed, tag);
   out.true_calibration = out.sensor_errors.Correction(p.field);
   out.true_alignment = out.mocap_setup.alignment;
-
-  Trajectory& tr = out.truth;
-  tr.t = mo.t;
-  tr.q_wxyz = mo.q_wxyz;
-  tr.gyr_bias = gyr_bias;
-  tr.extra.Set("mag_true_x", field_sensor.col(0));
-  tr.extra.Set("mag_true_y", field_sensor.col(1));
-  tr.extra.Set("mag_true_z", field_sensor.col(2));
-  tr.extra.Set("mag_disturbed", disturbed);
-  tr.extra.Set("pos_x", mo.pos_enu.col(0));
-  tr.extra.Set("pos_y", mo.pos_enu.col(1));
-  tr.extra.Set("pos_z", mo.pos_enu.col(2));
-  tr.extra.Set("rest", mo.rest);
-
-  const SensorErrors& se = out.sensor_errors;
-  const double rate = p.rate_hz;
-  // The calibration and alignment sections in the format of core/io/json_io.h, so that
-  // CalibrationFromJson and AlignmentFromJson read truth.json, plus what else the truth knows.
-  Json j = io::ToJson(out.true_calibration);
-  j.update(io::ToJson(out.true_alignment));
-  j["scenario"] = name;
-  j["seed"] = seed;
-  j["rate_hz"] = rate;
-  j["duration_s"] = mo.t[n - 1];
-  j["num_samples"] = n;
-  j["gyroscope"].update(Json{
-      {"sensitivity", io::ToJson(se.gyr_k)},
-      {"bias_final_rad_s", io::ToJson(Vec3(gyr_bias.row(n - 1).transpose()))},
-      {"noise_density_rad_s_sqrt_hz", p.sensor.gyroscope.noise_density_dps_sqrt_hz * kDegToRad},
-      {"bias_random_walk_rad_s_sqrt_s",
-       p.sensor.gyroscope.bias_random_walk_dps_sqrt_s * kDegToRad}});
-  j["accelerometer"].update(
-      Json{{"sensitivity", io::ToJson(se.acc_k)},
-           {"noise_density_m_s2_sqrt_hz",
-            p.sensor.accelerometer.noise_density_ug_sqrt_hz * 1e-6 * kGravity}});
-  j["magnetometer"].update(
-      Json{{"declination_deg", p.field.declination_deg},
-           {"field_enu_ut", io::ToJson(env.earth_field_enu())},
-           {"distortion", io::ToJson(se.mag_distortion)},
-           {"noise_density_ut_sqrt_hz", p.sensor.magnetometer.noise_density_ut_sqrt_hz}});
-  Json markers = Json::array();
-  for (int i = 0; i < p.mocap.num_markers; ++i) {
-    markers.push_back(io::ToJson(out.mocap_setup.markers_marker_m[i]));
-  }
-  j["mocap"] = {{"rate_hz", p.mocap.rate_hz},
-                {"num_frames", out.mocap.size()},
-                {"num_markers", p.mocap.num_markers},
-                {"markers_marker_m", markers},
-                {"lever_arm_imu_m", io::ToJson(out.mocap_setup.lever_arm_imu_m)},
-                {"origin_enu_m", io::ToJson(out.mocap_setup.origin_enu_m)},
-                {"orientation_noise_deg", p.mocap.orientation_noise_deg},
-                {"marker_noise_m", p.mocap.marker_noise_m}};
-  j["environment"] = {{"disturbed_flag_fraction", p.scenario.disturbed_flag_fraction},
-                      {"disturbed_samples", static_cast<int>(disturbed.sum())},
-                      {"events", EventsJson(out.events)},
-                      {"dipoles", DipolesJson(env)}};
-  j["params"] = SimParamsToJson(p);
-  out.truth_json = std::move(j);
+  out.truth = TruthTrajectory(mo, field_sensor, disturbed, gyr_bias);
   return out;
 }
 

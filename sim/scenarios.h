@@ -32,7 +32,6 @@
 #define MIMU_SIM_SCENARIOS_H_
 
 #include <cstdint>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -40,6 +39,7 @@
 #include "sim/magnetic.h"
 #include "sim/mocap.h"
 #include "sim/motion.h"
+#include "sim/scenario_id.h"
 #include "sim/sensors.h"
 
 namespace mimu::sim {
@@ -157,7 +157,7 @@ struct TestDParams {
 };
 
 /// Test E (Section 3.5, Fig. 13): rotation in the disturbed region P2 between clean periods
-/// at P1. The rotation duration comes from the name (E10, E30, E60).
+/// at P1. The rotation duration comes from the scenario (ScenarioInfo::e_rotation_s).
 struct TestEParams {
   double init_static_s = 15.0;
   double move_s = 2.0;
@@ -298,40 +298,39 @@ struct SimOutput {
   MocapLog mocap;    ///< on the mocap clock: marker frame in the mocap world (+ markers)
   Calibration true_calibration;  ///< the correction: Apply(imu) ≈ ideal readings
   Alignment true_alignment;
-  nlohmann::json truth_json;  ///< what truth.json holds
 
-  // Extras for C++ users and tests.
-  std::string scenario;
+  // Extras for C++ users and tests (TruthJson() in sim/scenario_json.h writes them out).
+  Scenario scenario = Scenario::kA;
   uint64_t seed = 0;
   SimParams params;  ///< the effective parameters
   TrueMotion motion;
   SensorErrors sensor_errors;
   MocapSetup mocap_setup;
   std::vector<DisturbanceEvent> events;
+  std::vector<DipoleSource> dipoles;  ///< the magnetic sources of the run, as simulated
 };
 
-/// The scenario names RunScenario accepts.
-const std::vector<std::string>& ScenarioNames();
 /// Default parameters of a scenario (the sensor defaults are the same for all of them).
-/// Throws mimu::Error for an unknown name.
-SimParams DefaultSimParams(const std::string& name);
-/// Applies a --params JSON object onto `p` (strict: unknown keys and wrong types throw
-/// mimu::Error naming the key path).
-void ApplyParamsJson(const nlohmann::json& j, SimParams* p);
-nlohmann::json SimParamsToJson(const SimParams& p);
+SimParams DefaultSimParams(Scenario scenario);
+/// Throws mimu::Error "params: ..." naming the first value out of range.
+void CheckSimParams(const SimParams& p);
 
-/// name in {A, B, C, D, E10, E30, E60, calibration, alignment}; duration_s <= 0 → scenario
-/// default. `params` is applied onto DefaultSimParams(name). Throws mimu::Error on an unknown
-/// name or bad params.
-SimOutput RunScenario(const std::string& name, uint64_t seed, const nlohmann::json& params = {},
+/// Simulates `scenario` with `params` (checked: a bad range throws mimu::Error naming the
+/// key). duration_s <= 0 → the scenario's default timeline.
+SimOutput RunScenario(Scenario scenario, uint64_t seed, const SimParams& params,
                       double duration_s = -1);
-SimOutput RunScenario(const std::string& name, uint64_t seed, const SimParams& params,
-                      double duration_s = -1);
+/// The same with DefaultSimParams(scenario).
+SimOutput RunScenario(Scenario scenario, uint64_t seed, double duration_s = -1);
 
-/// Writes imu.csv, mocap.csv, truth.csv, truth.json into out_dir (created if needed),
-/// atomically per file. Throws mimu::Error on I/O failure.
+/// Writes imu.csv, mocap.csv, truth.csv, truth.json (TruthJson) into out_dir (created if
+/// needed), atomically per file. Throws mimu::Error on I/O failure.
 void WriteScenario(const SimOutput& out, const std::string& out_dir);
 
 }  // namespace mimu::sim
+
+// Transitional: callers outside sim/ (tests/smoother, tests/filters) still reach the string-name
+// and JSON overloads through this header. Drop this include once they include
+// sim/scenario_json.h themselves; nothing above needs nlohmann.
+#include "sim/scenario_json.h"  // IWYU pragma: export
 
 #endif  // MIMU_SIM_SCENARIOS_H_

@@ -24,7 +24,7 @@ TEST(SimMotionTest, NoiseFreeGyroIntegratesToTruth) {
     for (const char* name : {"A", "E60", "calibration", "alignment"}) {
       SimParams p = IdealParams(name);
       p.rate_hz = rate;
-      const SimOutput out = RunScenario(name, 11, p, 60.0);
+      const SimOutput out = RunScenario(ParseScenario(name), 11, p, 60.0);
       ASSERT_EQ(out.imu.size(), static_cast<int>(std::llround(60.0 * rate)) + 1);
       const auto q = IntegrateGyro(out.imu, out.truth.q(0));
       double max_err = 0.0, max_err_shifted = 0.0;
@@ -79,7 +79,7 @@ TEST(SimMotionTest, ManualRotationHasTheRequestedRmsSpeed) {
   for (uint64_t seed : {1, 2, 3}) {
     MotionPlan plan(mp, Vec3::Zero(), seed, 0);
     const double target = 90.0 * kDegToRad;
-    plan.ManualRotation(300.0, target, false);
+    plan.ManualRotation(300.0, target, MotionPlan::Sway::kOff);
     const TrueMotion m = plan.Sample(100.0, plan.duration(), Quat::Identity());
     double sum = 0.0;
     for (int k = 0; k < m.size(); ++k) sum += m.omega.row(k).squaredNorm();
@@ -93,7 +93,7 @@ TEST(SimMotionTest, ManualRotationHasTheRequestedRmsSpeed) {
 // The specific force is derived from the analytic second derivative of position; check it
 // against a finite second difference of the sampled positions of test E (moves P1↔P2 and sway).
 TEST(SimMotionTest, SpecificForceMatchesSecondDifferenceOfPosition) {
-  const SimOutput out = RunScenario("E10", 5, IdealParams("E10"));
+  const SimOutput out = RunScenario(Scenario::kE10, 5, IdealParams("E10"));
   const TrueMotion& m = out.motion;
   const double dt = m.t[1] - m.t[0];
   double max_err = 0.0, max_acc = 0.0;
@@ -128,7 +128,7 @@ TEST(SimMotionTest, SpecificForceMatchesSecondDifferenceOfPosition) {
 }
 
 TEST(SimMotionTest, OrientationAtInterpolatesWithTheSampleRate) {
-  const SimOutput out = RunScenario("A", 3, IdealParams("A"), 30.0);
+  const SimOutput out = RunScenario(Scenario::kA, 3, IdealParams("A"), 30.0);
   const TrueMotion& m = out.motion;
   for (int k = 1; k < m.size(); k += 97) {
     EXPECT_LT(AngleBetween(m.OrientationAt(m.t[k]), m.q(k)), 1e-12);

@@ -399,9 +399,9 @@ TEST(SimScenariosTest, DeterministicForASeed) {
     EXPECT_TRUE(a.truth.q_wxyz == b.truth.q_wxyz);
     EXPECT_EQ(a.mocap.size(), b.mocap.size());
     EXPECT_TRUE(a.mocap.q_wxyz.isApprox(b.mocap.q_wxyz) || a.mocap.q_wxyz.hasNaN());
-    EXPECT_EQ(a.truth_json.dump(), b.truth_json.dump());
+    EXPECT_EQ(TruthJson(a).dump(), TruthJson(b).dump());
     EXPECT_FALSE(a.imu.gyr == c.imu.gyr);
-    EXPECT_NE(a.truth_json.dump(), c.truth_json.dump());
+    EXPECT_NE(TruthJson(a).dump(), TruthJson(c).dump());
   }
 }
 
@@ -414,9 +414,9 @@ TEST(SimScenariosTest, ParamsJsonOverridesAndRejectsTypos) {
             static_cast<int>(std::llround(out.imu.t[out.imu.size() - 1] * 50.0)) + 1);
   EXPECT_EQ(out.true_calibration.gyr_bias, Vec3(0.01, -0.02, 0.03));
   EXPECT_EQ(out.events.size(), 2u);
-  EXPECT_EQ(out.truth_json["params"]["scenario"]["B"]["approaches"], 2);
+  EXPECT_EQ(TruthJson(out)["params"]["scenario"]["B"]["approaches"], 2);
   // The effective params written to truth.json reproduce the run.
-  const SimOutput again = RunScenario("B", 1, out.truth_json["params"]);
+  const SimOutput again = RunScenario("B", 1, TruthJson(out)["params"]);
   EXPECT_TRUE(again.imu.gyr == out.imu.gyr);
   EXPECT_THROW(RunScenario("B", 1, io::Json{{"gyroscope", {{"noise_density", 1.0}}}}), Error);
   EXPECT_THROW(RunScenario("B", 1, io::Json{{"rate_hz", "fast"}}), Error);

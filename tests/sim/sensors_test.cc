@@ -34,7 +34,7 @@ TEST(SimSensorsTest, GyroNoiseDriftGrowsLikeRandomWalk) {
     SimParams p = IdealParams("A");
     p.sensor.gyroscope.noise_density_dps_sqrt_hz = GyroParams().noise_density_dps_sqrt_hz;
     density = p.sensor.gyroscope.noise_density_dps_sqrt_hz * kDegToRad;
-    const SimOutput out = RunScenario("A", 1000 + seed, p, kDurationS);
+    const SimOutput out = RunScenario(Scenario::kA, 1000 + seed, p, kDurationS);
     const auto q = IntegrateGyro(out.imu, out.truth.q(0));
     for (size_t i = 0; i < check_times.size(); ++i) {
       const int k = static_cast<int>(std::llround(check_times[i] * p.rate_hz));
@@ -58,7 +58,7 @@ TEST(SimSensorsTest, GyroBiasRandomWalkHasItsDensity) {
     SimParams p = IdealParams("C");
     p.sensor.gyroscope.bias_random_walk_dps_sqrt_s = 1e-3;
     k_rw = 1e-3 * kDegToRad;
-    const SimOutput out = RunScenario("C", 2000 + seed, p, kDurationS);
+    const SimOutput out = RunScenario(Scenario::kC, 2000 + seed, p, kDurationS);
     const MatX3& b = out.truth.gyr_bias;
     sum_sq += (b.row(b.rows() - 1) - b.row(0)).squaredNorm();
     // The gyro reads the bias (the sensor is static and otherwise ideal).
@@ -73,7 +73,7 @@ TEST(SimSensorsTest, GyroBiasRandomWalkHasItsDensity) {
 // correction, the mean over each static hold equals R_ES^T [0, 0, g] within the noise of the
 // mean (4σ/√n per axis).
 TEST(SimSensorsTest, AccelerometerAtRestReadsRotatedGravity) {
-  const SimOutput out = RunScenario("calibration", 21, DefaultSimParams("calibration"));
+  const SimOutput out = RunScenario(Scenario::kCalibration, 21);
   const ImuLog cal = out.true_calibration.Apply(out.imu);
   const double sigma =
       AccelParams().noise_density_ug_sqrt_hz * 1e-6 * kGravity * std::sqrt(out.params.rate_hz);
@@ -113,7 +113,7 @@ TEST(SimSensorsTest, TrueCalibrationRecoversIdealField) {
       p.sensor.gyroscope.bias_random_walk_dps_sqrt_s = 0.0;
       p.sensor.accelerometer.noise_density_ug_sqrt_hz = 0.0;
     }
-    const SimOutput out = RunScenario("calibration", 8, p);
+    const SimOutput out = RunScenario(Scenario::kCalibration, 8, p);
     const ImuLog cal = out.true_calibration.Apply(out.imu);
     const Trajectory& tr = out.truth;
     MatX3 h(tr.size(), 3);
@@ -139,7 +139,7 @@ TEST(SimSensorsTest, TrueCalibrationRecoversIdealField) {
 // rotations) the calibrated norm stays at F and the dip at the configured value; the dip is
 // also recovered without the true orientation, from the accelerometer during static holds.
 TEST(SimSensorsTest, CleanMagnetometerHasConstantNormAndDip) {
-  const SimOutput out = RunScenario("A", 4, DefaultSimParams("A"));
+  const SimOutput out = RunScenario(Scenario::kA, 4);
   const ImuLog cal = out.true_calibration.Apply(out.imu);
   const double F = out.params.field.magnitude_ut, dip = out.params.field.dip_deg;
   const double sigma = MagParams().noise_density_ut_sqrt_hz * std::sqrt(out.params.rate_hz);
@@ -177,23 +177,24 @@ TEST(SimSensorsTest, CleanMagnetometerHasConstantNormAndDip) {
 TEST(SimSensorsTest, SensorAndRigDependOnSeedOnly) {
   SimParams fast = DefaultSimParams("C");
   fast.rate_hz = 2000.0 / 7.0;
-  const SimOutput a = RunScenario("calibration", 42, DefaultSimParams("calibration"), 20.0);
-  const SimOutput c = RunScenario("C", 42, fast, 20.0);
-  const SimOutput other = RunScenario("calibration", 43, DefaultSimParams("calibration"), 20.0);
+  const SimParams calibration = DefaultSimParams(Scenario::kCalibration);
+  const SimOutput a = RunScenario(Scenario::kCalibration, 42, calibration, 20.0);
+  const SimOutput c = RunScenario(Scenario::kC, 42, fast, 20.0);
+  const SimOutput other = RunScenario(Scenario::kCalibration, 43, calibration, 20.0);
   for (const char* key : {"bias_rad_s", "scale", "sensitivity"}) {
-    EXPECT_EQ(a.truth_json["gyroscope"][key], c.truth_json["gyroscope"][key]) << key;
+    EXPECT_EQ(TruthJson(a)["gyroscope"][key], TruthJson(c)["gyroscope"][key]) << key;
   }
-  EXPECT_EQ(a.truth_json["magnetometer"], c.truth_json["magnetometer"]);
-  EXPECT_EQ(a.truth_json["accelerometer"]["bias"], c.truth_json["accelerometer"]["bias"]);
-  EXPECT_EQ(a.truth_json["alignment"], c.truth_json["alignment"]);
-  EXPECT_NE(a.truth_json["magnetometer"]["hard_iron"],
-            other.truth_json["magnetometer"]["hard_iron"]);
-  EXPECT_NE(a.truth_json["alignment"], other.truth_json["alignment"]);
+  EXPECT_EQ(TruthJson(a)["magnetometer"], TruthJson(c)["magnetometer"]);
+  EXPECT_EQ(TruthJson(a)["accelerometer"]["bias"], TruthJson(c)["accelerometer"]["bias"]);
+  EXPECT_EQ(TruthJson(a)["alignment"], TruthJson(c)["alignment"]);
+  EXPECT_NE(TruthJson(a)["magnetometer"]["hard_iron"],
+            TruthJson(other)["magnetometer"]["hard_iron"]);
+  EXPECT_NE(TruthJson(a)["alignment"], TruthJson(other)["alignment"]);
   // Switching a noise source off does not change the drawn sensor.
   SimParams quiet = DefaultSimParams("calibration");
   quiet.sensor.gyroscope.noise_density_dps_sqrt_hz = 0.0;
-  EXPECT_EQ(RunScenario("calibration", 42, quiet, 20.0).truth_json["magnetometer"],
-            a.truth_json["magnetometer"]);
+  EXPECT_EQ(TruthJson(RunScenario(Scenario::kCalibration, 42, quiet, 20.0))["magnetometer"],
+            TruthJson(a)["magnetometer"]);
 }
 
 // The drawn errors have the configured spreads (over many seeds).
