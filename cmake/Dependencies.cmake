@@ -10,8 +10,9 @@ endmacro()
 
 mimu_require(Eigen3 libeigen3-dev 3.3 NO_MODULE)
 mimu_require(Ceres libceres-dev)
+# gflags is not ours: glog's CMake config finds it (find_dependency), and libgoogle-glog-dev
+# depends on libgflags-dev.
 mimu_require(glog libgoogle-glog-dev)
-mimu_require(gflags libgflags-dev)
 mimu_require(nlohmann_json nlohmann-json3-dev)
 mimu_require(CLI11 libcli11-dev)
 if(MIMU_BUILD_TESTS)

@@ -3,7 +3,7 @@
 # Runs `apt-get update` once, only when something is missing.
 set -euo pipefail
 PKGS=(cmake g++ make pkg-config ccache
-      libceres-dev libeigen3-dev libsuitesparse-dev libgoogle-glog-dev libgflags-dev
+      libceres-dev libeigen3-dev libsuitesparse-dev libgoogle-glog-dev
       libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libmatio-dev)
 missing=()
 for p in "${PKGS[@]}"; do
