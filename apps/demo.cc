@@ -83,8 +83,7 @@ nlohmann::json RunSimulated(sim::Scenario test, uint64_t seed, const std::string
             << "2. calibrated with the simulator's TRUE calibration (" << calib_path
             << "); calibrating from the log itself comes in a later issue\n"
             << "3. smoother and every filter on the calibrated log"
-            << (sim::IsTestE(test) ? " (filters with the test's 0.05 a.u. rejection)" : "")
-            << "\n";
+            << (sim::IsTestE(test) ? " (filters with the test's 0.05 a.u. rejection)" : "") << "\n";
 
   eval::TextTable t(
       {"method", "roll", "pitch", "yaw", "total", "heading", "incl.", "rating", "runtime [s]"});

@@ -2,13 +2,18 @@
 add_library(mimu_eval
   metrics.cc
   broad_runner.cc
+  broad_diagnostics.cc
+  broad_reference.cc
   tables.cc
   estimators.cc
   paper_tests.cc
   data_paths.cc
 )
 target_include_directories(mimu_eval PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(mimu_eval PUBLIC mimu_core mimu_filters mimu_smoother mimu_sim)
-# Where the toolkit's own data and the BROAD recordings are by default (data_paths.h).
+target_link_libraries(mimu_eval PUBLIC mimu_core mimu_calib mimu_filters mimu_smoother mimu_sim)
+# Where the toolkit's own data and the BROAD recordings are by default (data_paths.h); the one
+# place the BROAD directory is configured (apps, tests and benchmarks call DefaultBroadDir()).
+set(MIMU_BROAD_DIR "${PROJECT_SOURCE_DIR}/../shared/broad" CACHE PATH
+    "BROAD recordings (overridable at run time with $MIMU_BROAD_DIR)")
 set_source_files_properties(data_paths.cc PROPERTIES COMPILE_DEFINITIONS
-  "MIMU_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";MIMU_DEFAULT_BROAD_DIR=\"${PROJECT_SOURCE_DIR}/../shared/broad\"")
+  "MIMU_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";MIMU_DEFAULT_BROAD_DIR=\"${MIMU_BROAD_DIR}\"")

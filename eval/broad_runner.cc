@@ -84,8 +84,10 @@ BroadRunResult RunBroad(const std::string& dir, const std::string& method,
   std::vector<OrientationMetrics> all;
   // One trial in memory at a time.
   for (const std::string& path : ListBroadTrials(dir)) {
+    if (path.find(options.path_contains) == std::string::npos) continue;
     RunOneTrial(io::ReadBroadMat(path), estimator, options, &run, &all);
   }
+  if (run.trials.empty()) throw Error(dir + ": no trial matches '" + options.path_contains + "'");
   FinishRun(all, &run);
   return run;
 }

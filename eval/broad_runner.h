@@ -24,6 +24,9 @@ struct BroadRunOptions {
   /// Angular velocity for the static/dynamic split: true = the gyro log (the paper's choice,
   /// Section 3.1: "angular velocity measured by the MIMU"), false = from the reference.
   bool omega_from_gyro = true;
+  /// RunBroad: only the trials whose file path contains this (empty: all), e.g. a --trials
+  /// option.
+  std::string path_contains;
 };
 
 struct BroadTrialResult {
@@ -50,7 +53,9 @@ std::vector<std::string> ListBroadTrials(const std::string& dir);
 OrientationMetrics ScoreBroadTrial(const io::BroadTrial& trial, const Trajectory& estimate,
                                    const BroadRunOptions& options = {});
 
-/// Reads every trial of `dir` (ListBroadTrials), runs `estimator` on it and scores it.
+/// Reads every trial of `dir` (ListBroadTrials, filtered by options.path_contains), runs
+/// `estimator` on it and scores it. Throws mimu::Error "<dir>: no trial matches '<filter>'"
+/// when the filter leaves none.
 BroadRunResult RunBroad(const std::string& dir, const std::string& method,
                         const BroadEstimator& estimator, const BroadRunOptions& options = {});
 

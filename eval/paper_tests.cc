@@ -239,8 +239,9 @@ PaperTestResult RunPaperTest(const std::string& test, uint64_t seed, const LogEs
 
 PaperTestResult RunPaperTestMethod(const sim::SimOutput& sim, const std::string& method,
                                    const nlohmann::json& params, const PaperTestOptions& options) {
-  const nlohmann::json p =
-      options.apply_protocol ? ProtocolParams(sim::ScenarioName(sim.scenario), method, params) : params;
+  const nlohmann::json p = options.apply_protocol
+                               ? ProtocolParams(sim::ScenarioName(sim.scenario), method, params)
+                               : params;
   PaperTestResult r = RunPaperTest(sim, MakeEstimator(method, p), options);
   r.method = method;
   return r;

@@ -16,8 +16,8 @@ enum class Scenario { kA, kB, kC, kD, kE10, kE30, kE60, kCalibration, kAlignment
 /// One row of the scenario table.
 struct ScenarioInfo {
   Scenario id;
-  const char* name;   ///< as on the command line and in truth.json, e.g. "E30"
-  bool paper_test;    ///< one of the paper's tests A–E (rated in Table 5)
+  const char* name;  ///< as on the command line and in truth.json, e.g. "E30"
+  bool paper_test;   ///< one of the paper's tests A–E (rated in Table 5)
   /// Test E: duration of the rotation in the disturbed region P2, s (Section 3.5); 0 for the
   /// others.
   double e_rotation_s;

@@ -49,9 +49,11 @@ namespace mimu::sim {
 /// Δheading (deg east). The source is a dipole at `distance_m` whose moment produces exactly
 /// that field there (DipoleMomentForField); elsewhere it follows the dipole law.
 struct DisturbanceTarget {
-  double magnitude_ratio = 1.0;
-  double dip_change_deg = 0.0;
-  double heading_change_deg = 0.0;
+  double magnitude_ratio = 1.0;     ///< |h'| / F at the closest point; default 1 (no change)
+  double dip_change_deg = 0.0;      ///< Δdip there, deg; default 0
+  double heading_change_deg = 0.0;  ///< Δheading there, deg east; default 0
+  /// Distance of the dipole from the sensor at its closest, m; default 0.1 (a hand-held magnet
+  /// brought near). Sets how fast the field falls off with the sway and the approach.
   double distance_m = 0.1;
 
   template <class V>
@@ -65,14 +67,16 @@ struct DisturbanceTarget {
 
 /// Test A (Section 3.1): manual rotations in a clean field with static parts.
 struct TestAParams {
-  double init_static_s = 15.0;
-  double motion_s = 60.0;  ///< "rotated manually for about 60 s"
-  double final_static_s = 5.0;
+  double init_static_s = 15.0;  ///< static start, s; default 15 (filters converge, Section 3)
+  double motion_s = 60.0;       ///< rotations, s; default 60: "rotated manually for about 60 s"
+  double final_static_s = 5.0;  ///< static end, s; default 5 (a static part after the motion)
   /// RMS angular speeds of the alternating slow/fast rotation segments, °/s (the paper splits
   /// static/dynamic at 20 °/s).
   double slow_speed_dps = 30.0;
   double fast_speed_dps = 120.0;
+  /// Duration of one rotation segment, U(min, max) s; default 5–9 (several per speed class).
   double min_rotation_s = 5.0, max_rotation_s = 9.0;
+  /// Static hold between segments, U(min, max) s; default 2–4 (static samples for Table 3).
   double min_hold_s = 2.0, max_hold_s = 4.0;
 
   template <class V>
@@ -91,14 +95,19 @@ struct TestAParams {
 
 /// Test B (Section 3.2, Fig. 9): a small magnet approaches a static sensor five times.
 struct TestBParams {
-  double init_static_s = 10.0;
-  int approaches = 5;
+  double init_static_s = 10.0;  ///< static start, s; default 10 (clean reference field)
+  int approaches = 5;           ///< magnet approaches; default 5 (Fig. 9 shows five)
+  /// One approach cycle, s: moving in (default 1), held (0.5), moving out (1), pause (0.5),
+  /// the pace of Fig. 9.
   double approach_s = 1.0, hold_s = 0.5, retreat_s = 1.0, pause_s = 0.5;
-  double final_static_s = 3.0;
+  double final_static_s = 3.0;  ///< static end, s; default 3
   /// Distance the magnet comes from and returns to, m (its field there is < 0.05 % of F).
   double far_distance_m = 1.5;
-  /// Closest distance of approach i is distance_m · (1 + U(0, spread)), so the peaks differ.
+  /// Closest distance of approach i is distance_m · (1 + U(0, spread)), so the peaks differ;
+  /// default 0.15.
   double distance_spread = 0.15;
+  /// The field at the nominal closest distance; default 1.35 F, dip −25°, heading +8° at
+  /// 0.10 m (Fig. 9).
   DisturbanceTarget peak{1.35, -25.0, 8.0, 0.10};
 
   template <class V>
@@ -118,10 +127,11 @@ struct TestBParams {
 
 /// Test C (Section 3.3, Fig. 10–11): strong continuous disturbance on a static sensor, 20 min.
 struct TestCParams {
-  double duration_s = 1200.0;
-  double onset_s = 35.0;  ///< "A strong magnetic disturbance appeared at about 35 s"
-  double approach_s = 3.0;
-  double far_distance_m = 1.5;
+  double duration_s = 1200.0;  ///< the whole static test, s; default 1200 ("20 min")
+  double onset_s = 35.0;  ///< s; default 35: "A strong magnetic disturbance appeared at about 35 s"
+  double approach_s = 3.0;      ///< the object moving in, s; default 3
+  double far_distance_m = 1.5;  ///< where it comes from, m; default 1.5 (field < 0.05 % of F)
+  /// The field while it stays; default 1.5 F, dip −15°, heading +20° at 0.15 m (Fig. 10–11).
   DisturbanceTarget hold{1.5, -15.0, 20.0, 0.15};
 
   template <class V>
@@ -136,12 +146,15 @@ struct TestCParams {
 
 /// Test D (Section 3.4, Fig. 12): small disturbance below the rejection threshold, 2 min.
 struct TestDParams {
-  double onset_s = 25.0;  ///< "a small magnetic disturbance is exerted ... after 25 s"
-  double approach_s = 2.0;
-  double hold_s = 120.0;  ///< "stayed for about 2 min"
-  double retreat_s = 2.0;
-  double final_static_s = 10.0;
-  double far_distance_m = 1.5;
+  double onset_s =
+      25.0;  ///< s; default 25: "a small magnetic disturbance is exerted ... after 25 s"
+  double approach_s = 2.0;       ///< the object moving in, s; default 2
+  double hold_s = 120.0;         ///< s; default 120: "stayed for about 2 min"
+  double retreat_s = 2.0;        ///< the object moving out, s; default 2
+  double final_static_s = 10.0;  ///< static end, s; default 10 (recovery after the disturbance)
+  double far_distance_m = 1.5;   ///< where it comes from and goes to, m; default 1.5
+  /// The field while it stays; default 1.03 F, dip +2°, heading +5.7° at 0.30 m (Fig. 12),
+  /// below the 0.05 a.u. magnitude threshold of Section 3.5.
   DisturbanceTarget hold{1.03, 2.0, 5.7, 0.30};
 
   template <class V>
@@ -159,15 +172,18 @@ struct TestDParams {
 /// Test E (Section 3.5, Fig. 13): rotation in the disturbed region P2 between clean periods
 /// at P1. The rotation duration comes from the scenario (ScenarioInfo::e_rotation_s).
 struct TestEParams {
-  double init_static_s = 15.0;
-  double move_s = 2.0;
-  double final_static_s = 20.0;  ///< "then was placed at P1 for 20 s"
-  double speed_dps = 60.0;       ///< RMS angular speed of the rotation at P2
-  Vec3 p1_enu_m = Vec3(0.0, 0.0, 0.8);
-  Vec3 p2_enu_m = Vec3(1.5, 0.0, 0.8);
+  double init_static_s = 15.0;   ///< static at P1, s; default 15 (clean reference field)
+  double move_s = 2.0;           ///< each carry between P1 and P2, s; default 2
+  double final_static_s = 20.0;  ///< s; default 20: "then was placed at P1 for 20 s"
+  double speed_dps = 60.0;       ///< RMS angular speed of the rotation at P2, °/s; default 60
+  Vec3 p1_enu_m = Vec3(0.0, 0.0, 0.8);  ///< clean position P1, ENU m; default table height
+  Vec3 p2_enu_m = Vec3(1.5, 0.0, 0.8);  ///< disturbed position P2, ENU m; default 1.5 m east
   /// The field at P2 (from two dipoles under/beside P2; the second carries
-  /// `second_source_fraction` of the disturbance vector there, at 1.3× the distance).
+  /// `second_source_fraction` of the disturbance vector there, at 1.3× the distance); default
+  /// 1.4 F, dip −20°, heading +25° at 0.20 m (Fig. 13).
   DisturbanceTarget at_p2{1.4, -20.0, 25.0, 0.20};
+  /// Share of the P2 disturbance vector from the second source; default 0.4, so the field
+  /// varies in direction as well as size across P2.
   double second_source_fraction = 0.4;
 
   template <class V>
@@ -185,12 +201,12 @@ struct TestEParams {
 
 /// Hand calibration routine: many static orientations covering the sphere.
 struct CalibrationScenarioParams {
-  double init_static_s = 10.0;
-  int orientations = 24;
-  double hold_s = 2.0;
-  double peak_speed_dps = 90.0;
-  double max_twist_deg = 45.0;  ///< random twist about the new up axis, U(±max)
-  double final_static_s = 5.0;
+  double init_static_s = 10.0;  ///< static start, s; default 10
+  int orientations = 24;  ///< static poses, up on a Fibonacci sphere; default 24 (full sphere)
+  double hold_s = 2.0;    ///< each pose held, s; default 2 (static accelerometer samples)
+  double peak_speed_dps = 90.0;  ///< peak rate of the min-jerk moves, °/s; default 90 (by hand)
+  double max_twist_deg = 45.0;   ///< random twist about the new up axis, U(±max) deg; default 45
+  double final_static_s = 5.0;   ///< static end, s; default 5
 
   template <class V>
   void Visit(V& v) {
@@ -205,12 +221,12 @@ struct CalibrationScenarioParams {
 
 /// Alignment procedure (Section 3: "rotations around three more or less orthogonal axes").
 struct AlignmentScenarioParams {
-  double init_static_s = 10.0;
-  double amplitude_deg = 60.0;
-  double frequency_hz = 0.5;
-  int cycles = 3;
-  double axis_jitter_deg = 8.0;
-  double hold_s = 3.0;
+  double init_static_s = 10.0;   ///< static start, s; default 10
+  double amplitude_deg = 60.0;   ///< oscillation amplitude, deg; default 60 (well observable)
+  double frequency_hz = 0.5;     ///< oscillation frequency, Hz; default 0.5 (by hand)
+  int cycles = 3;                ///< cycles per axis; default 3
+  double axis_jitter_deg = 8.0;  ///< each axis tilted by N(0, jitter) deg; default 8 (by hand)
+  double hold_s = 3.0;           ///< static after each axis, s; default 3
 
   template <class V>
   void Visit(V& v) {

@@ -1,16 +1,14 @@
 include(GoogleTest)
 
-# Where tests find the BROAD recordings; overridable at run time with MIMU_BROAD_DIR.
-set(MIMU_BROAD_DIR "${PROJECT_SOURCE_DIR}/../shared/broad" CACHE PATH "BROAD recordings")
-
 # mimu_add_test(<name> SOURCES ... LIBS ...): one GoogleTest executable per library folder.
+# Every test links mimu_eval for eval::DefaultBroadDir() (tests/test_util.h), the one lookup of
+# the BROAD directory (cache variable MIMU_BROAD_DIR in eval/CMakeLists.txt).
 function(mimu_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} mimu_eval GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
-    MIMU_DEFAULT_BROAD_DIR="${MIMU_BROAD_DIR}"
     MIMU_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MIMU_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

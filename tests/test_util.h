@@ -2,20 +2,18 @@
 #ifndef MIMU_TESTS_TEST_UTIL_H_
 #define MIMU_TESTS_TEST_UTIL_H_
 
-#include <cstdlib>
+#include <unistd.h>
+
 #include <filesystem>
 #include <string>
 
-#include <unistd.h>
+#include "eval/data_paths.h"
 
 namespace mimu::testing {
 
-/// The BROAD recordings directory: $MIMU_BROAD_DIR, else the build-time default
-/// (../shared/broad beside the checkout). Tests that need it GTEST_SKIP when it is absent.
-inline std::string BroadDir() {
-  const char* env = std::getenv("MIMU_BROAD_DIR");
-  return env && *env ? std::string(env) : std::string(MIMU_DEFAULT_BROAD_DIR);
-}
+/// The BROAD recordings directory, eval::DefaultBroadDir() ($MIMU_BROAD_DIR, else the
+/// build-time default). Tests that need it GTEST_SKIP when it is absent.
+inline std::string BroadDir() { return eval::DefaultBroadDir(); }
 
 /// Path of one BROAD trial file, e.g. BroadTrialPath("07_undisturbed_fast_rotation_B").
 inline std::string BroadTrialPath(const std::string& stem) {
@@ -29,8 +27,9 @@ inline bool BroadAvailable(const std::string& stem) {
 /// A fresh, empty directory under the system temp dir, unique per call and process.
 inline std::string MakeTempDir(const std::string& tag) {
   static int counter = 0;
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("mimu_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  const auto dir =
+      std::filesystem::temp_directory_path() /
+      ("mimu_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();
@@ -38,11 +37,11 @@ inline std::string MakeTempDir(const std::string& tag) {
 
 }  // namespace mimu::testing
 
-#define MIMU_SKIP_WITHOUT_BROAD(stem)                                                      \
-  do {                                                                                     \
-    if (!::mimu::testing::BroadAvailable(stem))                                            \
+#define MIMU_SKIP_WITHOUT_BROAD(stem)                                                           \
+  do {                                                                                          \
+    if (!::mimu::testing::BroadAvailable(stem))                                                 \
       GTEST_SKIP() << "BROAD trial " << stem << " not found in " << ::mimu::testing::BroadDir() \
-                   << " (set MIMU_BROAD_DIR)";                                             \
+                   << " (set MIMU_BROAD_DIR)";                                                  \
   } while (0)
 
 #endif  // MIMU_TESTS_TEST_UTIL_H_

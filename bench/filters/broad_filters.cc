@@ -19,6 +19,7 @@
 #include "core/error.h"
 #include "core/io/broad_mat.h"
 #include "eval/broad_runner.h"
+#include "eval/data_paths.h"
 #include "eval/metrics.h"
 #include "eval/tables.h"
 #include "filters/filter.h"
@@ -63,8 +64,7 @@ int Run(int argc, char** argv) {
       return 2;
     }
   }
-  const char* env = std::getenv("MIMU_BROAD_DIR");
-  const std::string dir = env && *env ? env : MIMU_DEFAULT_BROAD_DIR;
+  const std::string dir = mimu::eval::DefaultBroadDir();
 
   std::vector<mimu::io::BroadTrial> trials;
   for (const std::string& path : mimu::eval::ListBroadTrials(dir)) {

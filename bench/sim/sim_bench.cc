@@ -12,7 +12,7 @@ namespace {
 
 void BM_RunScenarioC(benchmark::State& state) {
   for (auto _ : state) {
-    mimu::sim::SimOutput out = mimu::sim::RunScenario("C", 1);
+    mimu::sim::SimOutput out = mimu::sim::RunScenario(mimu::sim::Scenario::kC, 1);
     benchmark::DoNotOptimize(out.imu.gyr.data());
     state.counters["imu_samples"] = out.imu.size();
     state.counters["mocap_frames"] = out.mocap.size();
@@ -21,10 +21,10 @@ void BM_RunScenarioC(benchmark::State& state) {
 BENCHMARK(BM_RunScenarioC)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 void BM_RunScenarioC286Hz(benchmark::State& state) {
-  mimu::sim::SimParams p = mimu::sim::DefaultSimParams("C");
+  mimu::sim::SimParams p = mimu::sim::DefaultSimParams(mimu::sim::Scenario::kC);
   p.rate_hz = 2000.0 / 7.0;
   for (auto _ : state) {
-    mimu::sim::SimOutput out = mimu::sim::RunScenario("C", 1, p);
+    mimu::sim::SimOutput out = mimu::sim::RunScenario(mimu::sim::Scenario::kC, 1, p);
     benchmark::DoNotOptimize(out.imu.gyr.data());
     state.counters["imu_samples"] = out.imu.size();
   }
@@ -32,7 +32,7 @@ void BM_RunScenarioC286Hz(benchmark::State& state) {
 BENCHMARK(BM_RunScenarioC286Hz)->Unit(benchmark::kMillisecond);
 
 void BM_WriteScenarioC(benchmark::State& state) {
-  const mimu::sim::SimOutput out = mimu::sim::RunScenario("C", 1);
+  const mimu::sim::SimOutput out = mimu::sim::RunScenario(mimu::sim::Scenario::kC, 1);
   const std::string dir =
       (std::filesystem::temp_directory_path() / ("mimu_sim_bench_" + std::to_string(::getpid())))
           .string();

@@ -10,8 +10,8 @@
 // smoother now estimates and compensates that latency (smoother/mag_delay.h): the reversed
 // copies became disturbed data. Ratio measured when changed: 4.7 and 5.1 mirrored, 3.9, 4.4 and
 // 4.3 forward.)
-// Without the trial (no $MIMU_BROAD_DIR / MIMU_DEFAULT_BROAD_DIR), a simulated test-A-like log
-// at 285.714 Hz is used.
+// Without the trial (not in eval::DefaultBroadDir()), a simulated test-A-like log at
+// 285.714 Hz is used.
 //
 // Each size runs 7 repetitions; the median is reported and used for the ratio (with 3, the
 // ratio of medians varied from 3.4 to 4.9 on this 2-core VM between runs of the same code).
@@ -19,13 +19,13 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <string>
 
 #include "core/io/broad_mat.h"
+#include "eval/data_paths.h"
 #include "sim/scenarios.h"
 #include "smoother/smoother.h"
 
@@ -62,19 +62,17 @@ void Append(const mimu::ImuLog& src, int count, mimu::ImuLog* out) {
 }
 
 mimu::ImuLog BaseLog() {
-  const char* env = std::getenv("MIMU_BROAD_DIR");
-  const std::string dir = env && *env ? env : MIMU_DEFAULT_BROAD_DIR;
-  const std::string path = dir + "/" + kTrial + ".mat";
+  const std::string path = mimu::eval::DefaultBroadDir() + "/" + kTrial + ".mat";
   if (std::filesystem::exists(path)) {
     SourceDescription() = std::string("BROAD ") + kTrial + " (forward repeats)";
     return mimu::io::ReadBroadMat(path).imu;
   }
   // A-like motion long enough for the large log, at BROAD's rate.
-  mimu::sim::SimParams p = mimu::sim::DefaultSimParams("A");
+  mimu::sim::SimParams p = mimu::sim::DefaultSimParams(mimu::sim::Scenario::kA);
   p.rate_hz = kBroadRateHz;
   const double duration = kLarge / kBroadRateHz + 1.0;
   p.scenario.a.motion_s = duration - p.scenario.a.init_static_s - p.scenario.a.final_static_s;
-  const mimu::sim::SimOutput sim = mimu::sim::RunScenario("A", 1, p, duration);
+  const mimu::sim::SimOutput sim = mimu::sim::RunScenario(mimu::sim::Scenario::kA, 1, p, duration);
   SourceDescription() = "simulated test A at 285.714 Hz (no BROAD trial found at " + path + ")";
   return sim.true_calibration.Apply(sim.imu);
 }

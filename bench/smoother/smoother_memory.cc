@@ -16,8 +16,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -70,11 +72,12 @@ rusage RunChild(const char* self, const std::vector<std::string>& args) {
 }
 
 /// Child 1: simulate, calibrate, write dir/imu.csv and dir/truth.csv.
-int Simulate(const std::string& scenario, double duration_s, double rate_hz, uint64_t seed,
+int Simulate(const std::string& name, double duration_s, double rate_hz, uint64_t seed,
              const std::string& dir) {
+  const mimu::sim::Scenario scenario = mimu::sim::ParseScenario(name);
   mimu::sim::SimParams p = mimu::sim::DefaultSimParams(scenario);
   p.rate_hz = rate_hz;
-  if (scenario == "A") {
+  if (scenario == mimu::sim::Scenario::kA) {
     // Manual rotations (alternating slow/fast segments with holds) for the whole log.
     p.scenario.a.motion_s = duration_s - p.scenario.a.init_static_s - p.scenario.a.final_static_s;
   }
@@ -83,7 +86,7 @@ int Simulate(const std::string& scenario, double duration_s, double rate_hz, uin
   const mimu::ImuLog log = sim.true_calibration.Apply(sim.imu);
   mimu::io::WriteImuCsv(dir + "/imu.csv", log);
   mimu::io::WriteTrajectoryCsv(dir + "/truth.csv", sim.truth);
-  std::cout << "log: simulated test " << scenario << " (seed " << seed << "), " << log.size()
+  std::cout << "log: simulated test " << name << " (seed " << seed << "), " << log.size()
             << " samples at " << rate_hz << " Hz = " << duration_s / 3600.0
             << " h, calibrated with the true calibration; simulated and written in "
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
@@ -120,50 +123,35 @@ int SmoothFile(const std::string& in, const std::string& out, bool covariance) {
   return 0;
 }
 
-int Run(int argc, char** argv) {
+struct Options {
   std::string scenario = "A";
-  std::string duration = "3600", rate = "100", seed = "1";
+  double duration_s = 3600.0, rate_hz = 100.0;
+  uint64_t seed = 1;
   bool covariance = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--smooth-file" && i + 3 < argc) {
-      return SmoothFile(argv[i + 1], argv[i + 2], std::string(argv[i + 3]) == "1");
-    }
-    if (arg == "--simulate" && i + 5 < argc) {
-      return Simulate(argv[i + 1], std::atof(argv[i + 2]), std::atof(argv[i + 3]),
-                      std::strtoull(argv[i + 4], nullptr, 10), argv[i + 5]);
-    }
-    if (arg == "--scenario" && i + 1 < argc) {
-      scenario = argv[++i];
-    } else if (arg == "--duration" && i + 1 < argc) {
-      duration = argv[++i];
-    } else if (arg == "--rate" && i + 1 < argc) {
-      rate = argv[++i];
-    } else if (arg == "--seed" && i + 1 < argc) {
-      seed = argv[++i];
-    } else if (arg == "--covariance") {
-      covariance = true;
-    } else {
-      std::cerr << "usage: smoother_memory [--scenario A|C] [--duration S] [--rate HZ] "
-                   "[--seed N] [--covariance]\n";
-      return 2;
-    }
-  }
-  if (scenario != "A" && scenario != "C") throw mimu::Error("--scenario must be A or C");
-  if (!(std::atof(duration.c_str()) > 0.0) || !(std::atof(rate.c_str()) > 0.0)) {
-    throw mimu::Error("--duration and --rate must be positive");
-  }
+};
+
+/// The launcher: simulate in one child, smooth in another, report the second's peak.
+int Run(const char* self, const Options& o) {
+  // The children get the values as text; %.17g keeps every double exactly.
+  auto text = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.17g", v);
+    return std::string(buf);
+  };
+  const std::string duration = text(o.duration_s), rate = text(o.rate_hz);
+  const std::string seed = std::to_string(o.seed), scenario = o.scenario;
+  const bool covariance = o.covariance;
   const std::filesystem::path tmp = std::filesystem::temp_directory_path() /
                                     ("mimu_smoother_memory_" + std::to_string(::getpid()));
   std::filesystem::create_directories(tmp);
   const std::string dir = tmp.string();
   try {
-    RunChild(argv[0], {"--simulate", scenario, duration, rate, seed, dir});
+    RunChild(self, {"--simulate", scenario, duration, rate, seed, dir});
     std::cout << "smoothing in a child process (default SmootherParams"
               << (covariance ? ", compute_covariance" : "") << "):\n"
               << std::flush;
-    const rusage u = RunChild(argv[0], {"--smooth-file", dir + "/imu.csv", dir + "/smoothed.csv",
-                                        covariance ? "1" : "0"});
+    const rusage u = RunChild(
+        self, {"--smooth-file", dir + "/imu.csv", dir + "/smoothed.csv", covariance ? "1" : "0"});
     const double peak_gb = static_cast<double>(u.ru_maxrss) / kKbPerGb;
     const mimu::Trajectory est = mimu::io::ReadTrajectoryCsv(dir + "/smoothed.csv");
     const mimu::Trajectory truth = mimu::io::ReadTrajectoryCsv(dir + "/truth.csv");
@@ -186,7 +174,30 @@ int Run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    return Run(argc, argv);
+    // The children's modes (internal: the launcher passes positional values).
+    const std::string mode = argc > 1 ? argv[1] : "";
+    if (mode == "--smooth-file" && argc == 5) {
+      return SmoothFile(argv[2], argv[3], std::string(argv[4]) == "1");
+    }
+    if (mode == "--simulate" && argc == 7) {
+      return Simulate(argv[2], std::atof(argv[3]), std::atof(argv[4]),
+                      std::strtoull(argv[5], nullptr, 10), argv[6]);
+    }
+    CLI::App app{"Peak memory of smoothing a long simulated log (issue 5: <= 2 GB for 1 h)"};
+    Options o;
+    app.add_option("--scenario", o.scenario, "simulated test")
+        ->check(CLI::IsMember({"A", "C"}))
+        ->capture_default_str();
+    app.add_option("--duration", o.duration_s, "log duration, s")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--rate", o.rate_hz, "IMU rate, Hz")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--seed", o.seed, "simulation seed")->capture_default_str();
+    app.add_flag("--covariance", o.covariance, "also compute the per-knot covariance");
+    CLI11_PARSE(app, argc, argv);
+    return Run(argv[0], o);
   } catch (const std::exception& e) {
     std::cerr << "smoother_memory: error: " << e.what() << "\n";
     return 1;

@@ -2,6 +2,7 @@ mimu_add_test(eval_tests
   SOURCES
     metrics_test.cc
     broad_runner_test.cc
+    broad_diagnostics_test.cc
     tables_test.cc
     paper_tests_test.cc
   LIBS mimu_eval)

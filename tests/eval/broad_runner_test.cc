@@ -38,6 +38,24 @@ BroadEstimator RotatedReference(double deg) {
   };
 }
 
+TEST(BroadRunnerTest, PathFilterSelectsTrialsAndRejectsAnEmptySelection) {
+  MIMU_SKIP_WITHOUT_BROAD(kTrialA);
+  MIMU_SKIP_WITHOUT_BROAD(kTrialB);
+  const std::string dir = TwoTrialDir();
+  BroadRunOptions options;
+  options.path_contains = "07_";
+  const BroadRunResult run = RunBroad(dir, "rotated10", RotatedReference(10.0), options);
+  ASSERT_EQ(run.trials.size(), 1u);
+  EXPECT_EQ(run.trials[0].name, kTrialA);
+  options.path_contains = "no_such_trial";
+  try {
+    RunBroad(dir, "rotated10", RotatedReference(10.0), options);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), dir + ": no trial matches 'no_such_trial'");
+  }
+}
+
 TEST(BroadRunnerTest, ScoresEveryTrialSortedWithKnownHeadingError) {
   MIMU_SKIP_WITHOUT_BROAD(kTrialA);
   MIMU_SKIP_WITHOUT_BROAD(kTrialB);

@@ -30,8 +30,8 @@ TEST(SimScenarioIdTest, PaperTestsAndTestEDurations) {
   EXPECT_DOUBLE_EQ(InfoOf(Scenario::kE10).e_rotation_s, 10.0);
   EXPECT_DOUBLE_EQ(InfoOf(Scenario::kE30).e_rotation_s, 30.0);
   EXPECT_DOUBLE_EQ(InfoOf(Scenario::kE60).e_rotation_s, 60.0);
-  for (Scenario s : {Scenario::kA, Scenario::kB, Scenario::kC, Scenario::kD,
-                     Scenario::kCalibration, Scenario::kAlignment}) {
+  for (Scenario s : {Scenario::kA, Scenario::kB, Scenario::kC, Scenario::kD, Scenario::kCalibration,
+                     Scenario::kAlignment}) {
     EXPECT_FALSE(IsTestE(s)) << ScenarioName(s);
   }
   EXPECT_TRUE(IsTestE(Scenario::kE60));

@@ -1,0 +1,78 @@
+// Diagnostics of an orientation estimate on a BROAD trial that are not scores: how much of its
+// error a sub-sample timing offset, the IMU's lag behind the optical reference, a constant
+// misalignment of the reference, or the initial rest explains (bench/smoother/broad_smoother
+// --diagnostics prints them). Each reads the estimate differently and scores it with
+// ScoreBroadTrial (eval/broad_runner.h).
+#ifndef MIMU_EVAL_BROAD_DIAGNOSTICS_H_
+#define MIMU_EVAL_BROAD_DIAGNOSTICS_H_
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "calib/time_offset.h"
+#include "core/io/broad_mat.h"
+#include "core/types.h"
+#include "eval/metrics.h"
+
+namespace mimu::eval {
+
+/// The estimate read `shift` samples off: sample k carries q_{k+shift}, the index clamped to
+/// [0, n − 1]. Timestamps and the other columns stay.
+Trajectory ShiftedBySamples(const Trajectory& tr, int shift);
+
+/// The trajectory read `shift_s` (s) later: sample k carries the orientation at t_k + shift_s
+/// (slerp, core/signal.h ResampleOrientation; NaN beyond the ends, which scoring skips).
+Trajectory ReadLater(const Trajectory& tr, double shift_s);
+
+/// The constant rotations that best explain the error of an estimate against a reference.
+struct ConstantMisalignment {
+  Trajectory corrected;               ///< Exp(ε) ⊗ q_est ⊗ Exp(δ), NaN rows kept
+  Vec3 earth_rotvec = Vec3::Zero();   ///< ε, earth frame, rad
+  Vec3 sensor_rotvec = Vec3::Zero();  ///< δ, sensor frame, rad
+};
+
+/// Fits q_ref ≈ Exp(ε) ⊗ q_est ⊗ Exp(δ) over the samples where mask ≥ 0.5 and neither
+/// orientation is NaN: Log(q_ref ⊗ q_est⁻¹) ≈ ε + R(q_est) δ is linear least squares in (ε, δ)
+/// for small angles, iterated (Gauss-Newton, at most 5 steps, until the step is < 1e-10 rad).
+/// A misalignment of the reference (optical world against gravity, marker cluster against the
+/// IMU axes) is invisible to an estimator that sees only the IMU, so this separates it out.
+/// est, ref and mask have the same size.
+ConstantMisalignment FitConstantMisalignment(const Trajectory& est, const Trajectory& ref,
+                                             const VecX& mask);
+
+/// The diagnostics of one estimate of one trial.
+struct BroadDiagnostics {
+  RmseSet early, late;  ///< the estimate read one sample early (q_{k-1}) / late (q_{k+1})
+  /// Mean earth-frame error rotation 2·vec(q_est ⊗ q_ref*) over the reference samples before
+  /// the movement phase, deg (east, north, up).
+  Vec3 rest_error_deg = Vec3::Zero();
+  int rest_samples = 0;
+  calib::TimeOffsetEstimate lag;  ///< the IMU behind the reference, movement phase
+  RmseSet lag_floor;              ///< the reference against itself delayed by the lag
+  RmseSet at_lag;                 ///< the estimate read the lag later
+  RmseSet at_lag_aligned;         ///< ...and with FitConstantMisalignment's rotations removed
+  Vec3 earth_deg = Vec3::Zero(), sensor_deg = Vec3::Zero();  ///< those rotations, deg
+
+  nlohmann::json ToJson() const;
+};
+
+/// All of the above for `est` on `trial` (est on the IMU timestamps; throws mimu::Error like
+/// ScoreBroadTrial otherwise). The lag figures are left empty when lag.estimated is false.
+BroadDiagnostics DiagnoseBroadTrial(const io::BroadTrial& trial, const Trajectory& est);
+
+/// One trial's row of the diagnostics tables.
+struct BroadDiagnosticsRow {
+  std::string trial;
+  RmseSet as_given;      ///< the estimate's own scores (the middle column of the timing table)
+  double dip_deg = 0.0;  ///< the estimator's dip, deg, for the tilt-explained heading
+  BroadDiagnostics diagnostics;
+};
+
+/// The three tables with a mean row each, as broad_smoother --diagnostics prints them:
+/// timing (early / as given / late), IMU lag, initial rest, each with its caption.
+std::string FormatBroadDiagnostics(const std::vector<BroadDiagnosticsRow>& rows);
+
+}  // namespace mimu::eval
+
+#endif  // MIMU_EVAL_BROAD_DIAGNOSTICS_H_
