@@ -5,16 +5,13 @@
 // The log: BROAD trial 07_undisturbed_fast_rotation_B (52 518 samples at 285.7 Hz), its first
 // 50 000 samples, and for 200 000 samples the trial repeated forward on continuous timestamps.
 // The trial starts and ends at rest in nearly the same pose, so each join is a small pose step
-// during rest. (An earlier version alternated forward and time-reversed copies for a
-// continuous pose, but played backwards a magnetometer that lags the gyro leads it, and the
-// smoother now estimates and compensates that latency (smoother/mag_delay.h): the reversed
-// copies became disturbed data. Ratio measured when changed: 4.7 and 5.1 mirrored, 3.9, 4.4 and
-// 4.3 forward.)
+// during rest; forward copies, not time-reversed ones, because played backwards a magnetometer
+// that lags the gyro leads it (docs/tuning.md, "Simulator and evaluation").
 // Without the trial (not in eval::DefaultBroadDir()), a simulated test-A-like log at
 // 285.714 Hz is used.
 //
-// Each size runs 7 repetitions; the median is reported and used for the ratio (with 3, the
-// ratio of medians varied from 3.4 to 4.9 on this 2-core VM between runs of the same code).
+// Each size runs 7 repetitions; the median is reported and used for the ratio (fewer made the
+// ratio vary too much between runs of the same code: docs/tuning.md).
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
