@@ -1,5 +1,7 @@
 #include "eval/broad_diagnostics.h"
 
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -7,6 +9,7 @@
 #include "core/signal.h"
 #include "eval/broad_runner.h"
 #include "eval/tables.h"
+#include "smoother/mag_delay.h"
 
 namespace mimu::eval {
 namespace {
@@ -183,6 +186,20 @@ BroadDiagnostics DiagnoseBroadTrial(const io::BroadTrial& trial, const Trajector
     d.sensor_deg = m.sensor_rotvec * kRadToDeg;
   }
   return d;
+}
+
+calib::OrientedHardIronFit FitHardIronToReference(const io::BroadTrial& trial, double mag_delay_s,
+                                                  const VecX& exclude) {
+  CHECK_EQ(exclude.size(), trial.imu.size());
+  const MatX3 mag = smoother::ShiftMagnetometer(trial.imu, mag_delay_s);
+  std::vector<Quat> q;
+  std::vector<Vec3> m;
+  for (int k = 0; k < trial.imu.size(); ++k) {
+    if (exclude[k] != 0.0 || trial.reference.q_wxyz.row(k).hasNaN()) continue;
+    q.push_back(trial.reference.q(k));
+    m.push_back(mag.row(k).transpose());
+  }
+  return calib::FitHardIronWithOrientation(q, m);
 }
 
 nlohmann::json BroadDiagnostics::ToJson() const {

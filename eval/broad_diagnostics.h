@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/mag_sphere.h"
 #include "calib/time_offset.h"
 #include "core/io/broad_mat.h"
 #include "core/types.h"
@@ -60,6 +61,15 @@ struct BroadDiagnostics {
 /// All of the above for `est` on `trial` (est on the IMU timestamps; throws mimu::Error like
 /// ScoreBroadTrial otherwise). The lag figures are left empty when lag.estimated is false.
 BroadDiagnostics DiagnoseBroadTrial(const io::BroadTrial& trial, const Trajectory& est);
+
+/// The hard iron that best explains the magnetometer given the REFERENCE orientation
+/// (calib::FitHardIronWithOrientation) over the samples where `exclude` is 0 and the reference
+/// is finite, the magnetometer read `mag_delay_s` later (smoother::ShiftMagnetometer; the
+/// smoother's latency estimate). A check of the premise that a hard iron explains a trial's
+/// heading error, not a method: it needs the reference. `exclude` has the trial's size (e.g. a
+/// smoother's mag_disturbed flags).
+calib::OrientedHardIronFit FitHardIronToReference(const io::BroadTrial& trial, double mag_delay_s,
+                                                  const VecX& exclude);
 
 /// One trial's row of the diagnostics tables.
 struct BroadDiagnosticsRow {

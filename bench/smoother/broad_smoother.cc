@@ -45,7 +45,6 @@
 #include <string>
 #include <vector>
 
-#include "calib/mag_sphere.h"
 #include "core/error.h"
 #include "core/io/broad_mat.h"
 #include "core/io/json_io.h"
@@ -56,7 +55,6 @@
 #include "eval/data_paths.h"
 #include "eval/metrics.h"
 #include "eval/tables.h"
-#include "smoother/mag_delay.h"
 #include "smoother/smoother.h"
 
 namespace {
@@ -244,20 +242,13 @@ nlohmann::json HardIronTrial(const std::string& path, const std::string& hard_ir
   const TrialRun on = SmoothAndScore(trial, p, runs);
   add_row("joint estimate on", "on", on, &on.summary.hard_iron);
   // Not a method, a check of the premise: the hard iron fitted against the REFERENCE
-  // orientation (calib::FitHardIronWithOrientation) over the samples the smoother without it
-  // kept, the magnetometer read at the smoother's latency estimate, then subtracted from the
-  // log as a calibration and smoothed with the joint estimate off. If even this offset
+  // orientation (eval::FitHardIronToReference) over the samples the smoother without it kept,
+  // the magnetometer read at the smoother's latency estimate, then subtracted from the log as
+  // a calibration and smoothed with the joint estimate off. If even this offset
   // scores worse than none, no hard-iron estimate from the log can win on this trial. (The
   // corrected log's run estimates its own latency, as any run of the smoother does.)
-  const mimu::MatX3 mag = mimu::smoother::ShiftMagnetometer(trial.imu, off.summary.mag_delay_s);
-  std::vector<mimu::Quat> q;
-  std::vector<mimu::Vec3> m;
-  for (int k = 0; k < trial.imu.size(); ++k) {
-    if (off.mag_disturbed[k] != 0.0 || trial.reference.q_wxyz.row(k).hasNaN()) continue;
-    q.push_back(trial.reference.q(k));
-    m.push_back(mag.row(k).transpose());
-  }
-  const mimu::calib::OrientedHardIronFit fit = mimu::calib::FitHardIronWithOrientation(q, m);
+  const mimu::calib::OrientedHardIronFit fit =
+      mimu::eval::FitHardIronToReference(trial, off.summary.mag_delay_s, off.mag_disturbed);
   jhard["reference_fit_details"] = {
       {"ok", fit.ok},
       {"samples", fit.used},

@@ -10,6 +10,7 @@
 
 #include "core/conventions.h"
 #include "eval/broad_reference.h"
+#include "sim/scenarios.h"
 
 namespace mimu::eval {
 namespace {
@@ -90,6 +91,33 @@ TEST(BroadDiagnosticsTest, MisalignmentFitOfAnAlignedEstimateIsZero) {
   const ConstantMisalignment m = FitConstantMisalignment(est, est, VecX::Ones(est.size()));
   EXPECT_LT(m.earth_rotvec.norm(), 1e-12);
   EXPECT_LT(m.sensor_rotvec.norm(), 1e-12);
+}
+
+TEST(BroadDiagnosticsTest, HardIronFitToReferenceRecoversAnAddedOffset) {
+  // The calibration routine's log, corrected with the simulator's true calibration, then offset
+  // by a known hard iron b; the reference is the true orientation.
+  const sim::SimOutput out = sim::RunScenario(sim::Scenario::kCalibration, 5);
+  io::BroadTrial trial;
+  trial.name = "simulated calibration";
+  trial.imu = out.true_calibration.Apply(out.imu);
+  trial.reference = out.truth;
+  const int n = trial.imu.size();
+  double F = 0.0;
+  for (int k = 0; k < n; ++k) F += trial.imu.mag.row(k).norm() / n;
+  const Vec3 b = Vec3(0.05, -0.03, 0.04) * F;
+  trial.imu.mag.rowwise() += b.transpose();
+  // Excluded samples carry a gross extra offset that must not enter the fit.
+  VecX exclude = VecX::Zero(n);
+  for (int k = 0; k < n / 4; ++k) {
+    exclude[k] = 1.0;
+    trial.imu.mag.row(k) += Vec3(0.5 * F, 0, 0).transpose();
+  }
+  const calib::OrientedHardIronFit fit = FitHardIronToReference(trial, 0.0, exclude);
+  ASSERT_TRUE(fit.ok);
+  EXPECT_EQ(fit.used, n - n / 4);
+  // Sensor noise only: the residual is noise-sized and b is recovered to 0.2 % of F.
+  EXPECT_LT((fit.hard_iron - b).norm(), 0.002 * F) << fit.hard_iron.transpose();
+  EXPECT_LT(fit.rms_residual, 0.02 * F);
 }
 
 TEST(BroadReferenceTest, VqfMeanIsTheReadmeRowForAllTrialsElseTheMeanOfRows) {
