@@ -435,9 +435,11 @@ std::string FormatPaperFigures(const PaperEvaluation& e) {
             [field, i](const PaperTestSummary& s) { return (s.*field)[i]; }, kDegDecimals);
       }
     };
-    const Headline h = HeadlineOf(test);
-    if (h != Headline::kMaxRmse) add_angles("max deviation", &PaperTestSummary::max_deviation);
-    if (test == "A") {
+    const sim::Scenario scenario = sim::ParsePaperTest(test);
+    if (HeadlineOf(scenario) != Headline::kMaxRmse) {
+      add_angles("max deviation", &PaperTestSummary::max_deviation);
+    }
+    if (scenario == sim::Scenario::kA) {
       add_angles("RMSE static", &PaperTestSummary::rmse_static);
       add_angles("RMSE dynamic", &PaperTestSummary::rmse_dynamic);
       add_angles("RMSE all", &PaperTestSummary::rmse_all);

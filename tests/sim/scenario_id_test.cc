@@ -7,6 +7,8 @@
 #include <string>
 
 #include "core/error.h"
+#include "sim/scenario_json.h"
+#include "sim/scenarios.h"
 
 namespace mimu::sim {
 namespace {
@@ -52,6 +54,23 @@ TEST(SimScenarioIdTest, UnknownNamesListTheKnownOnes) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
               "unknown paper test 'calibration' (known: A, B, C, D, E10, E30, E60)");
+  }
+}
+
+// The name/JSON edge is the typed path after parsing: same log, same truth.json.
+TEST(SimScenarioIdTest, NamedAndTypedRunsAgree) {
+  const SimOutput named = RunScenario("B", 4, nlohmann::json{{"rate_hz", 50.0}}, 12.0);
+  SimParams p = DefaultSimParams(Scenario::kB);
+  p.rate_hz = 50.0;
+  const SimOutput typed = RunScenario(Scenario::kB, 4, p, 12.0);
+  EXPECT_EQ(named.scenario, Scenario::kB);
+  ASSERT_EQ(named.imu.size(), 601);
+  EXPECT_TRUE(named.imu.gyr == typed.imu.gyr && named.imu.mag == typed.imu.mag);
+  EXPECT_EQ(TruthJson(named).dump(), TruthJson(typed).dump());
+  EXPECT_EQ(TruthJson(named)["scenario"], "B");
+  // Markers by default exactly where the table says so.
+  for (const ScenarioInfo& info : ScenarioTable()) {
+    EXPECT_EQ(DefaultSimParams(info.id).mocap.num_markers > 0, info.default_markers) << info.name;
   }
 }
 
