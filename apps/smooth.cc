@@ -7,6 +7,7 @@
 #include "core/io/broad_mat.h"
 #include "core/io/csv.h"
 #include "core/io/json_io.h"
+#include "core/params_json.h"
 #include "smoother/smoother.h"
 
 namespace mimu::apps {
@@ -23,7 +24,8 @@ void Run(const SmoothOptions& o) {
   }
   smoother::SmootherParams params =
       o.params.empty() ? smoother::SmootherParams()
-                       : smoother::SmootherParams::FromJson(io::ReadJsonFile(o.params), o.params);
+                       : io::ParamsFromJson<smoother::SmootherParams>(io::ReadJsonFile(o.params),
+                                                                      o.params + ": smoother params");
   if (!o.covariance.empty()) params.compute_covariance = true;
   const smoother::SmootherResult r = smoother::Smooth(log, params);
   // Every output is checked before the first is written, so a failure leaves none behind.
@@ -34,10 +36,10 @@ void Run(const SmoothOptions& o) {
                 "rank-deficient or could not be evaluated); no output written");
   }
   io::WriteTrajectoryCsv(o.out, r.trajectory);
-  io::Json summary = r.summary.ToJson();
+  io::Json summary = io::WriteParams(r.summary);
   summary["input"] = o.input;
   summary["samples"] = log.size();
-  summary["params"] = params.ToJson();
+  summary["params"] = io::WriteParams(params);
   if (!o.summary.empty()) io::WriteJsonFile(o.summary, summary);
   if (!o.covariance.empty()) {
     // One row per knot: t and the 3x3 earth-frame rotation-vector covariance (rad²), rows.
@@ -88,7 +90,7 @@ void Register(CLI::App& app) {
       "smooth", "Offline best-estimate orientation, gyro bias and magnetic disturbance");
   cmd->add_option("--input", opts->input, "IMU log (.csv or BROAD .mat)")->required();
   cmd->add_option("--calibration", opts->calibration, "calibration JSON applied first");
-  cmd->add_option("--params", opts->params, "smoother parameters JSON (keys: SmootherParams)");
+  cmd->add_option("--params", opts->params, "smoother parameters JSON (keys: `mimu params smoother`)");
   cmd->add_option("--out", opts->out, "output trajectory CSV")->required();
   cmd->add_option("--summary", opts->summary, "output summary JSON");
   cmd->add_option("--covariance", opts->covariance,

@@ -4,6 +4,7 @@ add_library(mimu_core
   io/csv.cc
   io/broad_mat.cc
   io/json_io.cc
+  params.cc
   params_json.cc
   signal.cc
 )

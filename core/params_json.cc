@@ -83,6 +83,35 @@ void ParamsReader::AtLeast(const char* key, double lo, double* out) {
   }
 }
 
+void ParamsReader::operator()(const char* key, double* out, const Range& range) {
+  const Json* v = Find(key);
+  if (v == nullptr) return;
+  const double d = Number(*v, key);
+  if (!range.Contains(d)) ThrowMustBe(key, range.Describe() + ", got " + v->dump());
+  *out = d;
+}
+
+void ParamsReader::operator()(const char* key, int* out, const Range& range) {
+  const Json* v = Find(key);
+  if (v == nullptr) return;
+  if (!v->is_number_integer()) ThrowMustBe(key, range.Describe(true));
+  const int i = v->get<int>();
+  if (!range.Contains(i)) ThrowMustBe(key, range.Describe(true) + ", got " + v->dump());
+  *out = i;
+}
+
+void ParamsReader::operator()(const char* key, std::optional<double>* out, const Range& range) {
+  const Json* v = Find(key);
+  if (v == nullptr) return;
+  if (v->is_null()) {
+    *out = std::nullopt;
+    return;
+  }
+  const double d = Number(*v, key);
+  if (!range.Contains(d)) ThrowMustBe(key, range.Describe() + " or null, got " + v->dump());
+  *out = d;
+}
+
 const Json& ParamsReader::Object(const char* key) {
   static const Json kNull;
   const Json* v = Find(key);

@@ -28,18 +28,15 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
 #include "core/conventions.h"
 #include "core/io/json_io.h"
+#include "core/params.h"
 
 namespace mimu::io {
-
-/// The names of an enumerated field and their values, e.g.
-/// {{"off", MagMode::kOff}, {"full", MagMode::kFull}}. JSON holds the name.
-template <class T>
-using Choices = std::vector<std::pair<const char*, T>>;
 
 /// Reads the keys of one JSON object into fields and remembers which keys were read, so that
 /// Finish() can reject the rest. Every read of a key that is absent leaves the field unchanged.
@@ -70,6 +67,10 @@ class ParamsReader {
 
   /// A finite number that must be >= lo.
   void AtLeast(const char* key, double lo, double* out);
+  /// Numbers that must lie in `range` (an optional one only when set).
+  void operator()(const char* key, double* out, const Range& range);
+  void operator()(const char* key, int* out, const Range& range);
+  void operator()(const char* key, std::optional<double>* out, const Range& range);
 
   /// A string that names one of `choices`; *out becomes that choice's value.
   template <class T>
@@ -145,6 +146,10 @@ class ParamsWriter {
   void operator()(const char* key, const std::optional<Quat>* v);
   /// Range checks are the reader's business; the writer writes the number.
   void AtLeast(const char* key, double /*lo*/, const double* v) { (*this)(key, v); }
+  template <class T>
+  void operator()(const char* key, const T* v, const Range& /*range*/) {
+    (*this)(key, v);
+  }
   /// Writes the name of *v's choice (a value missing from `choices` is a programmer error).
   template <class T>
   void OneOf(const char* key, const Choices<T>& choices, const T* v) {
@@ -178,12 +183,90 @@ void ReadParams(const Json& j, const std::string& where, P* p) {
   r.Finish();
 }
 
+/// A params struct from its defaults with `j` applied strictly (see ReadParams).
+template <class P>
+P ParamsFromJson(const Json& j, const std::string& where) {
+  P p;
+  ReadParams(j, where, &p);
+  return p;
+}
+
 /// The JSON of `p`'s Visit() field list (every field, the effective parameters).
 template <class P>
 Json WriteParams(const P& p) {
   ParamsWriter w;
   const_cast<P&>(p).Visit(w);  // Visit only reads the fields through a writer
   return w.json();
+}
+
+/// One documented key of a Visit() list: its dotted path, its value in `p` (the defaults when
+/// `p` is default-constructed) as JSON text, and what it may be (range, choices or type).
+struct ParamDoc {
+  std::string path;
+  std::string value;
+  std::string allowed;
+};
+
+/// Documentation rows of a Visit() list, in its order (sections flattened into dotted paths).
+class ParamsDocumenter {
+ public:
+  explicit ParamsDocumenter(std::string prefix = "") : prefix_(std::move(prefix)) {}
+  template <class T>
+  void operator()(const char* key, const T* v) {
+    Add(key, v, TypeName(v));
+  }
+  template <class T>
+  void operator()(const char* key, const T* v, const Range& range) {
+    const bool integer = std::is_same_v<T, int>;
+    Add(key, v, range.Describe(integer) + (std::is_same_v<T, std::optional<double>>
+                                                ? ", or null"
+                                                : ""));
+  }
+  void AtLeast(const char* key, double lo, const double* v) { (*this)(key, v, io::AtLeast(lo)); }
+  template <class T>
+  void OneOf(const char* key, const Choices<T>& choices, const T* v) {
+    std::string names;
+    for (const auto& c : choices) names += (names.empty() ? "" : " | ") + std::string(c.first);
+    ParamsWriter w;
+    w.OneOf(key, choices, v);
+    rows_.push_back({prefix_ + key, w.json()[key].dump(), names});
+  }
+  template <class P>
+  void Section(const char* key, P* p) {
+    ParamsDocumenter sub(prefix_ + key + ".");
+    p->Visit(sub);
+    rows_.insert(rows_.end(), sub.rows_.begin(), sub.rows_.end());
+  }
+  const std::vector<ParamDoc>& rows() const { return rows_; }
+
+ private:
+  template <class T>
+  void Add(const char* key, const T* v, const std::string& allowed) {
+    ParamsWriter w;
+    w(key, v);
+    rows_.push_back({prefix_ + key, w.json()[key].dump(), allowed});
+  }
+  static std::string TypeName(const double*) { return "a number"; }
+  static std::string TypeName(const int*) { return "an integer"; }
+  static std::string TypeName(const bool*) { return "true or false"; }
+  static std::string TypeName(const std::string*) { return "a string"; }
+  static std::string TypeName(const Vec3*) { return "[x, y, z]"; }
+  static std::string TypeName(const Mat3*) { return "3 rows of 3 numbers"; }
+  static std::string TypeName(const std::optional<double>*) { return "a number or null"; }
+  static std::string TypeName(const std::optional<Vec3>*) { return "[x, y, z] or null"; }
+  static std::string TypeName(const std::optional<Mat3>*) { return "3x3 rows or null"; }
+  static std::string TypeName(const std::optional<Quat>*) { return "[w, x, y, z] or null"; }
+
+  std::string prefix_;
+  std::vector<ParamDoc> rows_;
+};
+
+/// The documentation rows of `p`'s Visit() list (see ParamsDocumenter).
+template <class P>
+std::vector<ParamDoc> DescribeParams(const P& p) {
+  ParamsDocumenter d;
+  const_cast<P&>(p).Visit(d);  // the documenter only reads the fields
+  return d.rows();
 }
 
 }  // namespace mimu::io

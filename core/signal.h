@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/conventions.h"
+#include "core/params.h"
 #include "core/types.h"
 
 namespace mimu {
@@ -28,6 +29,14 @@ struct StaticDetectionParams {
   double window_s = 0.5;
   /// Minimum duration of a reported interval, s (t_last − t_first). Default 2 s (paper's t_b).
   double min_duration_s = 2.0;
+
+  template <class V>
+  void Visit(V& v) {
+    v("gyr_norm_max_rad_s", &gyr_norm_max_rad_s, io::Positive());
+    v("acc_var_max_m2_s4", &acc_var_max_m2_s4, io::Positive());
+    v("window_s", &window_s, io::Positive());
+    v("min_duration_s", &min_duration_s, io::AtLeast(0.0));
+  }
 };
 
 /// A half-open range of sample indices [begin, end).

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "filters/filter.h"
+#include "core/params_json.h"
 #include "smoother/smoother.h"
 
 namespace mimu::eval {
@@ -38,8 +39,7 @@ const std::vector<std::string>& NineAxisEstimatorMethods() {
 
 LogEstimator MakeEstimator(const std::string& method, const nlohmann::json& params) {
   if (method == kSmootherMethod) {
-    const smoother::SmootherParams p =
-        smoother::SmootherParams::FromJson(params, "smoother params");
+    const auto p = io::ParamsFromJson<smoother::SmootherParams>(params, "smoother params");
     return [p](const ImuLog& log) { return smoother::Smooth(log, p).trajectory; };
   }
   const auto& filters = filters::FilterMethods();

@@ -27,7 +27,7 @@ const std::vector<std::string>& EstimatorMethods();
 const std::vector<std::string>& NineAxisEstimatorMethods();
 
 /// The estimator for `method` with a params JSON object (null or {} = defaults):
-///   "smoother"       smoother::Smooth with SmootherParams::FromJson(params);
+///   "smoother"       smoother::Smooth with the SmootherParams tree read from params;
 ///   a filter name    filters::RunFilter(method, log, params) (keys per filter, filter.h).
 /// The params are checked here, eagerly, so a typo fails before any data is processed.
 /// Throws mimu::Error on an unknown method (listing the known ones) or bad params.

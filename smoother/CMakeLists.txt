@@ -1,5 +1,5 @@
-# The batch smoother. All Ceres autodiff residuals are instantiated in smoother.cc only
-# (factors.h is included nowhere else) to keep compile times down.
+# The batch smoother. All Ceres autodiff residuals are instantiated in problem.cc only
+# (factors.h is included nowhere else in the library) to keep compile times down.
 add_library(mimu_smoother
   covariance.cc
   disturbance.cc
@@ -7,6 +7,8 @@ add_library(mimu_smoother
   output.cc
   params.cc
   preintegration.cc
+  problem.cc
   smoother.cc
+  stages.cc
 )
 target_link_libraries(mimu_smoother PUBLIC mimu_core mimu_calib mimu_filters Ceres::ceres)

@@ -27,9 +27,9 @@ std::vector<bool> DetectMagDisturbance(const std::vector<double>& t,
   std::vector<double> score(n, 0.0);
   for (size_t i = 0; i < n; ++i) {
     double s = std::abs(norm[i] / norm_ref - 1.0) / p.norm_threshold_rel;
-    if (!dip.empty()) s = std::max(s, std::abs(dip[i] - dip_ref) / p.dip_threshold_rad);
+    if (!dip.empty()) s = std::max(s, std::abs(dip[i] - dip_ref) / (p.dip_threshold_deg * kDegToRad));
     if (!heading.empty() && (heading_checked.empty() || heading_checked[i])) {
-      s = std::max(s, std::abs(WrapAngle(heading[i] - heading_ref)) / p.heading_threshold_rad);
+      s = std::max(s, std::abs(WrapAngle(heading[i] - heading_ref)) / (p.heading_threshold_deg * kDegToRad));
     }
     score[i] = s;
   }
@@ -101,8 +101,8 @@ KnotField ComputeKnotField(const std::vector<KnotInterval>& iv, const State& st)
 }
 
 void CompensateSegments(const std::vector<KnotInterval>& iv, const std::vector<double>& knot_t,
-                        const Vec3& h_E, const SmootherParams& p, std::vector<bool>* bad,
-                        State* st) {
+                        const Vec3& h_E, const SegmentHardIronParams& p, bool verbose,
+                        std::vector<bool>* bad, State* st) {
   const int ni = static_cast<int>(iv.size());
   const double F = h_E.norm();
   const Vec3 hi = st->HardIron();
@@ -113,7 +113,7 @@ void CompensateSegments(const std::vector<KnotInterval>& iv, const std::vector<d
     }
     int b = a;
     while (b < ni && (*bad)[b]) ++b;
-    if (knot_t[b - 1] - knot_t[a] >= p.mag_segment_min_s) {
+    if (knot_t[b - 1] - knot_t[a] >= p.min_s) {
       std::vector<Vec3> y(b - a);
       for (int i = a; i < b; ++i) {
         const Vec3 m = iv[i].mag_mean - iv[i].mag_rot_mean * hi;
@@ -140,12 +140,12 @@ void CompensateSegments(const std::vector<KnotInterval>& iv, const std::vector<d
       // Trimmed least squares: a detected run usually extends beyond the attachment (the
       // margins, and clean knots the first solve's heading made fail the heading test), and
       // those knots would bias a plain fit. Refit on the knots within a tolerance that
-      // tightens from 4x to 1x mag_segment_fit_rel, until the set stops changing.
+      // tightens from 4x to 1x fit_rel, until the set stops changing.
       std::vector<bool> ok(b - a, true);
       Vec3 off = Vec3::Zero();
       bool fitted = fit(ok, &off);
       for (int round = 0; fitted && round < 12; ++round) {
-        const double tol = p.mag_segment_fit_rel * F * TrimmingScale(round);
+        const double tol = p.fit_rel * F * TrimmingScale(round);
         std::vector<bool> next(b - a);
         for (int i = a; i < b; ++i)
           next[i - a] = (y[i - a] - iv[i].mag_rot_mean * off).norm() < tol;
@@ -164,7 +164,7 @@ void CompensateSegments(const std::vector<KnotInterval>& iv, const std::vector<d
       // The offset must explain the disturbance of the knots it re-admits, not merely find
       // knots that happen to lie within the tolerance: the fit has to halve their residual.
       const bool explains = fitted && good > 0 && ss_after < 0.25 * ss_before;
-      if (p.verbose) {
+      if (verbose) {
         LOG(INFO) << "segment " << knot_t[a] << "-" << knot_t[b - 1] << " s: offset "
                   << off.transpose() << " rms of the knots kept: before "
                   << std::sqrt(ss_before / std::max(1, good)) / F << " after "

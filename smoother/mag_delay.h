@@ -16,6 +16,7 @@
 #ifndef MIMU_SMOOTHER_MAG_DELAY_H_
 #define MIMU_SMOOTHER_MAG_DELAY_H_
 
+#include "core/params.h"
 #include "core/types.h"
 
 namespace mimu::smoother {
@@ -29,16 +30,26 @@ struct MagDelayEstimate {
 };
 
 struct MagDelayParams {
-  double max_delay_s = 0.05;  ///< search range ±max_delay_s
-  double window_s = 0.5;      ///< window length
+  double max_delay_s = 0.05;  ///< search range ±max_delay_s, s (default 0.05)
+  double window_s = 0.5;      ///< window length, s (default 0.5)
   double min_rate = 1.0;      ///< a window is used when its mean |ω| exceeds this, rad/s
-  int min_windows = 10;       ///< fewer rotating windows: no estimate
+  int min_windows = 10;       ///< fewer rotating windows: no estimate (default 10)
   /// A window is used when every sample's field magnitude is within this fraction of the
-  /// log's median magnitude.
+  /// log's median magnitude (default 0.1).
   double max_norm_deviation = 0.1;
   /// The minimum must improve the mean log scatter by at least this over τ = 0 (0.05 is a 5 %
   /// smaller scatter); otherwise the lag is taken as 0.
   double min_improvement = 0.05;
+
+  template <class V>
+  void Visit(V& v) {
+    v("max_delay_s", &max_delay_s, io::Positive());
+    v("window_s", &window_s, io::Positive());
+    v("min_rate", &min_rate, io::AtLeast(0.0));
+    v("min_windows", &min_windows, io::AtLeast(1));
+    v("max_norm_deviation", &max_norm_deviation, io::Positive());
+    v("min_improvement", &min_improvement, io::AtLeast(0.0));
+  }
 };
 
 /// Estimates the lag of log.mag behind log.gyr (requires a magnetometer).

@@ -8,17 +8,34 @@
 #ifndef MIMU_SMOOTHER_PREINTEGRATION_H_
 #define MIMU_SMOOTHER_PREINTEGRATION_H_
 
+#include "core/params.h"
 #include "core/types.h"
 
 namespace mimu::smoother {
 
+/// Noise of the preintegrated gyro and accelerometer factors (continuous-time densities).
 struct PreintegrationNoise {
-  double gyr_noise_density = 0.0;  ///< rad/s/√Hz
-  double gyr_rate_error = 0.0;     ///< relative rate error, unitless
-  double acc_noise_density = 0.0;  ///< m/s²/√Hz
-  /// Accelerometer sample k is a point sample at t_k (true) or the mean over
-  /// (t_{k-1}, t_k] (false, default), see Preintegrate().
+  /// Gyro white-noise density, rad/s/√Hz (default 0.005: loose, to absorb unmodelled gyro
+  /// errors; MTw-class datasheet noise is ~0.0002).
+  double gyr_noise_density = 0.005;
+  /// Relative gyro rate error (unmodelled scale factor and misalignment), unitless (default
+  /// 0.005): the per-sample rotation std grows by this fraction of |ω|·dt.
+  double gyr_rate_error = 0.005;
+  /// Accelerometer noise density of the velocity increments, m/s²/√Hz (default 0.05, loose for
+  /// unmodelled accelerometer errors).
+  double acc_noise_density = 0.05;
+  /// Accelerometer sample k is a point sample at t_k (true, the simulator's model) or the mean
+  /// specific force over (t_{k-1}, t_k] (false, default: what an IMU's decimation filter
+  /// delivers), see Preintegrate().
   bool acc_at_sample_time = false;
+
+  template <class V>
+  void Visit(V& v) {
+    v("gyr_noise_density", &gyr_noise_density, io::Positive());
+    v("gyr_rate_error", &gyr_rate_error, io::AtLeast(0.0));
+    v("acc_noise_density", &acc_noise_density, io::Positive());
+    v("acc_at_sample_time", &acc_at_sample_time);
+  }
 };
 
 struct KnotInterval {

@@ -93,18 +93,18 @@ KnotField ComputeKnotField(const std::vector<KnotInterval>& iv, const State& st)
 /// Model-based compensation of disturbed stretches (Fan et al. 2018, Sec. 2.2.2): a magnet
 /// or ferrous part attached to the sensor adds a constant sensor-frame field, i.e. a hard iron
 /// that holds only while it is attached. For each run of disturbed knots lasting at least
-/// mag_segment_min_s, fit that offset by least squares against the reference field seen
+/// p.min_s, fit that offset by least squares against the reference field seen
 /// through the current orientation,
 ///   min_b Σ_i | m̄_i − D̄_i b − R_i^T h_E |²   →   (Σ D̄_iᵀD̄_i) b = Σ D̄_iᵀ (m̄_i − R_i^T h_E),
 /// trimmed: refitted on the knots whose residual stays below a tolerance that tightens from 4x
-/// to 1x mag_segment_fit_rel·|h_E|, since a detected run usually extends past the attachment.
+/// to 1x p.fit_rel·|h_E|, since a detected run usually extends past the attachment.
 /// When the kept knots are at least half the run and the offset removes three quarters of
 /// their squared residual, they are compensated and used again; a disturbance that is not
 /// attached to the sensor (a stationary magnet, a moving phone) fails the fit and stays
 /// rejected.
 void CompensateSegments(const std::vector<KnotInterval>& iv, const std::vector<double>& knot_t,
-                        const Vec3& h_E, const SmootherParams& p, std::vector<bool>* bad,
-                        State* st);
+                        const Vec3& h_E, const SegmentHardIronParams& p, bool verbose,
+                        std::vector<bool>* bad, State* st);
 
 /// The per-sample trajectory: between knots i and i+1 the gyro is integrated forward from knot
 /// i and backward from knot i+1 (bias of segment knot_bias_seg[i], scale S) and the two are

@@ -52,6 +52,7 @@
 #include "core/error.h"
 #include "core/io/broad_mat.h"
 #include "core/io/json_io.h"
+#include "core/params_json.h"
 #include "core/signal.h"
 #include "eval/broad_runner.h"
 #include "eval/metrics.h"
@@ -255,14 +256,14 @@ int Run(int argc, char** argv) {
   if (runs < 1) throw mimu::Error("--runs must be >= 1");
   const mimu::smoother::SmootherParams params =
       params_path.empty() ? mimu::smoother::SmootherParams()
-                          : mimu::smoother::SmootherParams::FromJson(
-                                mimu::io::ReadJsonFile(params_path), params_path);
+                          : mimu::io::ParamsFromJson<mimu::smoother::SmootherParams>(
+                                mimu::io::ReadJsonFile(params_path), params_path + ": smoother params");
   const char* env = std::getenv("MIMU_BROAD_DIR");
   const std::string dir = env && *env ? env : MIMU_DEFAULT_BROAD_DIR;
 
   std::cout << "Smoother on BROAD (" << dir << "): RMSE in deg over movement == 1, as given; "
             << "runtime = median of " << runs << " run(s), wall clock, num_threads "
-            << params.num_threads << "\n"
+            << params.solver.num_threads << "\n"
             << "Offline VQF: ../shared/broad/README.md 'Reference figures on these files' "
                "(Laidig & Seel 2023 C++ implementation, default parameters, 9-axis)\n"
             << "BROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0\n\n";
@@ -499,10 +500,10 @@ int Run(int argc, char** argv) {
       jhard[key] = j;
     };
     mimu::smoother::SmootherParams p = params;
-    p.estimate_hard_iron = false;
+    p.magnetometer.hard_iron.policy = mimu::smoother::HardIronPolicy::kOff;
     const TrialRun off = SmoothTrial(trial, p, runs);
     add_row("joint estimate off", "off", off, nullptr);
-    p.estimate_hard_iron = true;
+    p.magnetometer.hard_iron.policy = mimu::smoother::HardIronPolicy::kEstimate;
     const TrialRun on = SmoothTrial(trial, p, runs);
     add_row("joint estimate on", "on", on, &on.summary.hard_iron);
     // Not a method, a check of the premise: the hard iron fitted against the REFERENCE
@@ -530,7 +531,7 @@ int Run(int argc, char** argv) {
     if (fit.ok) {
       mimu::io::BroadTrial corrected = trial;
       corrected.imu.mag.rowwise() -= fit.hard_iron.transpose();
-      p.estimate_hard_iron = false;
+      p.magnetometer.hard_iron.policy = mimu::smoother::HardIronPolicy::kOff;
       const TrialRun oracle = SmoothTrial(corrected, p, runs);
       add_row("reference fit, as calibration", "reference_fit", oracle, &fit.hard_iron);
     }
@@ -550,7 +551,7 @@ int Run(int argc, char** argv) {
 
   if (!json_out.empty()) {
     nlohmann::json j = {{"dir", dir},
-                        {"params", params.ToJson()},
+                        {"params", mimu::io::WriteParams(params)},
                         {"trials", jtrials},
                         {"mean", mean.ToJson()},
                         {"vqf_offline_mean",

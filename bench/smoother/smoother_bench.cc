@@ -102,7 +102,7 @@ void BM_Smooth(benchmark::State& state) {
   state.counters["knots"] = last.num_knots;
   state.counters["iterations"] = last.iterations;
   state.counters["solve_s"] = last.solve_time_s;
-  state.counters["threads"] = params.num_threads;
+  state.counters["threads"] = params.solver.num_threads;
   state.SetItemsProcessed(state.iterations() * log.size());
 }
 BENCHMARK(BM_Smooth)

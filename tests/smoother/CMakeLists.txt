@@ -1,6 +1,6 @@
 # Unit tests of the smoother's parts: preintegration, residuals (factors.h is included by
 # factors_test.cc only, to keep its autodiff templates in one test translation unit),
-# disturbance detection, parameter JSON, Smooth() on short exact logs.
+# disturbance detection, parameter JSON, each stage of Smooth(), Smooth() on short exact logs.
 mimu_add_test(smoother_unit_tests
   SOURCES
     covariance_test.cc
@@ -10,6 +10,7 @@ mimu_add_test(smoother_unit_tests
     preintegration_test.cc
     regression_test.cc
     smooth_test.cc
+    stages_test.cc
   LIBS mimu_smoother Ceres::ceres)
 
 # The smoother on the simulated standardized tests A-E (Fan, Li, Liu 2018, Section 3).

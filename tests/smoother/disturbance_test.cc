@@ -37,8 +37,8 @@ std::vector<double> NormsForScores(const std::vector<double>& score) {
 DisturbanceParams Plain() {
   DisturbanceParams p;
   p.norm_threshold_rel = 0.05;
-  p.dip_threshold_rad = 0.1;
-  p.heading_threshold_rad = 0.1;
+  p.dip_threshold_deg = 0.1 * kRadToDeg;
+  p.heading_threshold_deg = 0.1 * kRadToDeg;
   p.hysteresis = 0.6;
   p.min_clean_s = 0.0;
   p.margin_s = 0.0;
@@ -230,10 +230,10 @@ SegmentCase MakeSegmentCase(int n, int a, int b, const Vec3& offset_S, int c, in
   return sc;
 }
 
-SmootherParams SegmentParams() {
-  SmootherParams p;
-  p.mag_segment_min_s = 5.0;
-  p.mag_segment_fit_rel = 0.08;
+SegmentHardIronParams SegmentParams() {
+  SegmentHardIronParams p;
+  p.min_s = 5.0;
+  p.fit_rel = 0.08;
   return p;
 }
 
@@ -244,7 +244,7 @@ TEST(SmootherSegmentTest, AttachedMagnetIsFittedAndItsKnotsReadmitted) {
   const Vec3 b(8.0, -12.0, 15.0);
   SegmentCase sc = MakeSegmentCase(1000, 100, 600, b, 0, 0, Vec3::Zero());
   std::vector<bool> bad = Range(1000, 100, 800);
-  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), &bad, &sc.st);
+  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad, &sc.st);
   ASSERT_EQ(sc.st.seg_hi.size(), 3u);
   EXPECT_NEAR((Vec3(sc.st.seg_hi[0], sc.st.seg_hi[1], sc.st.seg_hi[2]) - b).norm(), 0.0, 1e-9);
   EXPECT_EQ(Runs(bad), "[600, 800) ");  // the clean tail stays rejected (no offset there)
@@ -255,15 +255,15 @@ TEST(SmootherSegmentTest, EarthFixedDisturbanceIsNotCompensated) {
   // A stationary magnet: a constant earth-frame field, a rotating offset in the sensor frame.
   SegmentCase sc = MakeSegmentCase(1000, 0, 0, Vec3::Zero(), 100, 600, Vec3(10.0, -15.0, 12.0));
   std::vector<bool> bad = Range(1000, 100, 600);
-  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), &bad, &sc.st);
+  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad, &sc.st);
   EXPECT_TRUE(sc.st.seg_hi.empty());
   EXPECT_EQ(Runs(bad), "[100, 600) ");
 }
 
 TEST(SmootherSegmentTest, ShortRunsAreLeftAlone) {
   SegmentCase sc = MakeSegmentCase(400, 100, 200, Vec3(8.0, -12.0, 15.0), 0, 0, Vec3::Zero());
-  std::vector<bool> bad = Range(400, 100, 200);  // 4 s < mag_segment_min_s
-  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), &bad, &sc.st);
+  std::vector<bool> bad = Range(400, 100, 200);  // 4 s < min_s
+  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad, &sc.st);
   EXPECT_TRUE(sc.st.seg_hi.empty());
   EXPECT_EQ(Runs(bad), "[100, 200) ");
 }

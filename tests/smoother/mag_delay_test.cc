@@ -84,7 +84,7 @@ TEST(MagDelayTest, SmootherCompensatesALaggingMagnetometer) {
   const ImuLog clean = s.true_calibration.Apply(s.imu);
   const ImuLog late = Delayed(clean, 0.02);
   SmootherParams off;
-  off.estimate_mag_delay = false;
+  off.magnetometer.delay.fixed_s = 0.0;  // no compensation
   const SmootherResult r_clean = Smooth(clean);
   const SmootherResult r_late = Smooth(late);
   const SmootherResult r_off = Smooth(late, off);

@@ -1,119 +1,26 @@
-// SmootherParams JSON (smoother/params.cc): every field round-trips, bad input throws
-// mimu::Error naming the source and the key.
+// SmootherParams (smoother/params.h): every key of the tree round-trips through JSON and
+// changes only its own member, unknown keys and bad values are errors naming the key path,
+// and values set in code get the same range checks (Validate, called by Smooth()).
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "core/error.h"
+#include "core/params_json.h"
 #include "smoother/smoother.h"
+#include "tests/params_check.h"
 
 namespace mimu::smoother {
 namespace {
 
-constexpr char kSource[] = "params.json";
+constexpr char kWhere[] = "params.json: smoother params";
 
-/// Every field of SmootherParams set to a value different from its default (and from every
-/// other field's value, so that two keys bound to one member cannot go unnoticed).
-SmootherParams AllChanged() {
-  SmootherParams p;
-  p.knot_rate_hz = 31.5;
-  p.bias_segment_s = 2.25;
-  p.gyr_noise_density = 0.0071;
-  p.gyr_rate_error = 0.0072;
-  p.gyr_bias_random_walk = 2.3e-4;
-  p.gyr_bias_prior_sigma = 0.074;
-  p.acc_noise_density = 0.075;
-  p.velocity_sigma = 0.76;
-  p.velocity_corr_time_s = 1.77;
-  p.velocity_huber = 3.78;
-  p.mag_noise_rel = 0.279;
-  p.mag_cauchy = 2.71;
-  p.mag_mode = MagMode::kFull;
-  p.estimate_hard_iron = true;
-  p.estimate_mag_delay = false;
-  p.mag_delay_s = -0.0123;
-  p.mag_delay_max_s = 0.0456;
-  p.mag_hard_iron_prior_rel = 0.272;
-  p.mag_auto_hard_iron_rel = 0.0612;
-  p.mag_norm_threshold_rel = 0.073;
-  p.mag_dip_threshold_deg = 5.74;
-  p.mag_hysteresis = 0.675;
-  p.mag_min_clean_s = 1.76;
-  p.mag_margin_s = 0.777;
-  p.mag_heading_threshold_deg = 5.78;
-  p.mag_heading_check_max_rate = 0.379;
-  p.ref_window_s = 10.8;
-  p.ref_field_magnitude = 48.1;
-  p.ref_dip_deg = 61.2;
-  p.acc_bias_prior_sigma = 0.083;
-  p.acc_disturbance_threshold = 1.84;
-  p.use_rest = false;
-  p.rest_gyr_threshold = 0.085;
-  p.rest_acc_var_max = 0.086;
-  p.rest_min_duration_s = 1.87;
-  p.rest_sigma = 2.88e-4;
-  p.max_iterations = 41;
-  p.num_threads = 3;
-  p.outer_iterations = 4;
-  p.init_filter = "ekf";
-  p.compute_covariance = true;
-  p.verbose = true;
-  return p;
-}
+SmootherParams Read(const io::Json& j) { return io::ParamsFromJson<SmootherParams>(j, kWhere); }
 
-/// Field-by-field equality (SmootherParams has no operator==).
-void ExpectEqualParams(const SmootherParams& a, const SmootherParams& b) {
-#define MIMU_EXPECT_FIELD(f) EXPECT_EQ(a.f, b.f) << #f
-  MIMU_EXPECT_FIELD(knot_rate_hz);
-  MIMU_EXPECT_FIELD(bias_segment_s);
-  MIMU_EXPECT_FIELD(gyr_noise_density);
-  MIMU_EXPECT_FIELD(gyr_rate_error);
-  MIMU_EXPECT_FIELD(gyr_bias_random_walk);
-  MIMU_EXPECT_FIELD(gyr_bias_prior_sigma);
-  MIMU_EXPECT_FIELD(acc_noise_density);
-  MIMU_EXPECT_FIELD(velocity_sigma);
-  MIMU_EXPECT_FIELD(velocity_corr_time_s);
-  MIMU_EXPECT_FIELD(velocity_huber);
-  MIMU_EXPECT_FIELD(mag_noise_rel);
-  MIMU_EXPECT_FIELD(mag_cauchy);
-  MIMU_EXPECT_FIELD(mag_mode);
-  MIMU_EXPECT_FIELD(estimate_hard_iron);
-  MIMU_EXPECT_FIELD(estimate_mag_delay);
-  MIMU_EXPECT_FIELD(mag_delay_s);
-  MIMU_EXPECT_FIELD(mag_delay_max_s);
-  MIMU_EXPECT_FIELD(mag_hard_iron_prior_rel);
-  MIMU_EXPECT_FIELD(mag_auto_hard_iron_rel);
-  MIMU_EXPECT_FIELD(mag_norm_threshold_rel);
-  MIMU_EXPECT_FIELD(mag_dip_threshold_deg);
-  MIMU_EXPECT_FIELD(mag_hysteresis);
-  MIMU_EXPECT_FIELD(mag_min_clean_s);
-  MIMU_EXPECT_FIELD(mag_margin_s);
-  MIMU_EXPECT_FIELD(mag_heading_threshold_deg);
-  MIMU_EXPECT_FIELD(mag_heading_check_max_rate);
-  MIMU_EXPECT_FIELD(ref_window_s);
-  MIMU_EXPECT_FIELD(ref_field_magnitude);
-  MIMU_EXPECT_FIELD(ref_dip_deg);
-  MIMU_EXPECT_FIELD(acc_bias_prior_sigma);
-  MIMU_EXPECT_FIELD(acc_disturbance_threshold);
-  MIMU_EXPECT_FIELD(use_rest);
-  MIMU_EXPECT_FIELD(rest_gyr_threshold);
-  MIMU_EXPECT_FIELD(rest_acc_var_max);
-  MIMU_EXPECT_FIELD(rest_min_duration_s);
-  MIMU_EXPECT_FIELD(rest_sigma);
-  MIMU_EXPECT_FIELD(max_iterations);
-  MIMU_EXPECT_FIELD(num_threads);
-  MIMU_EXPECT_FIELD(outer_iterations);
-  MIMU_EXPECT_FIELD(init_filter);
-  MIMU_EXPECT_FIELD(compute_covariance);
-  MIMU_EXPECT_FIELD(verbose);
-#undef MIMU_EXPECT_FIELD
-}
-
-/// The message of the mimu::Error FromJson throws, or "" (and a failure) when it does not.
-std::string FromJsonError(const nlohmann::json& j) {
+/// The message of the mimu::Error reading `j` throws, or "" (and a failure) when it does not.
+std::string ReadError(const io::Json& j) {
   try {
-    SmootherParams::FromJson(j, kSource);
+    Read(j);
   } catch (const Error& e) {
     return e.what();
   }
@@ -125,131 +32,165 @@ bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-/// Every key of ToJson() set to a valid non-default value, distinct across keys: numbers
-/// scaled by 1.5 plus a per-key offset (positive fields stay positive), integers + index + 1,
-/// booleans negated, strings to other valid names. Generated from ToJson() so that fields the
-/// struct gains are covered without editing this test.
-nlohmann::json AllKeysChanged() {
-  nlohmann::json j = SmootherParams().ToJson();
-  int index = 0;
-  for (auto it = j.begin(); it != j.end(); ++it, ++index) {
-    nlohmann::json& v = it.value();
-    if (it.key() == "mag_mode") {
-      v = "full";
-    } else if (it.key() == "init_filter") {
-      v = "ekf";
-    } else if (v.is_boolean()) {
-      v = !v.get<bool>();
-    } else if (v.is_number_integer()) {
-      v = v.get<int>() + index + 1;
-    } else if (v.is_number()) {
-      v = 1.5 * v.get<double>() + 1e-3 * (index + 1);
-    } else {
-      ADD_FAILURE() << "unexpected type of " << it.key() << ": " << v.dump();
-    }
-  }
-  return j;
+/// Every leaf changed to a valid non-default value; enums and optionals (null by default) by
+/// hand.
+io::Json AllChanged() {
+  return testing::AllLeavesChanged(
+      SmootherParams(), {{"magnetometer.mode", "full"},
+                         {"magnetometer.hard_iron.policy", "auto_coverage"},
+                         {"magnetometer.delay.fixed_s", -0.0123},
+                         {"magnetometer.reference.field_magnitude", 48.1},
+                         {"magnetometer.reference.dip_deg", 61.2},
+                         {"gyroscope.scale_prior_sigma", 0.003},
+                         {"accelerometer.bias_prior_sigma", 0.083},
+                         {"init_filter", "ekf"}});
 }
 
-TEST(SmootherParamsTest, EveryFieldRoundTrips) {
-  const nlohmann::json changed = AllKeysChanged();
-  const SmootherParams p = SmootherParams::FromJson(changed, kSource);
-  EXPECT_EQ(p.ToJson(), changed);
-  // Through text too (full double precision).
-  EXPECT_EQ(SmootherParams::FromJson(nlohmann::json::parse(changed.dump()), kSource).ToJson(),
-            changed);
-  // The members, set directly, come back through ToJson → FromJson member by member.
-  const SmootherParams direct = AllChanged();
-  ExpectEqualParams(SmootherParams::FromJson(direct.ToJson(), kSource), direct);
-  ExpectEqualParams(
-      SmootherParams::FromJson(nlohmann::json::parse(direct.ToJson().dump()), kSource), direct);
-  // Each key carries its own member (spot checks of neighbours in the table).
-  const nlohmann::json j = direct.ToJson();
-  EXPECT_EQ(j.at("mag_margin_s"), 0.777);
-  EXPECT_EQ(j.at("mag_min_clean_s"), 1.76);
-  EXPECT_EQ(j.at("max_iterations"), 41);
-  EXPECT_EQ(j.at("init_filter"), "ekf");
-  EXPECT_EQ(j.at("mag_mode"), "full");
+TEST(SmootherParamsTest, EveryKeyRoundTripsAndChangesAlone) {
+  testing::ExpectEveryKeyRoundTrips<SmootherParams>(AllChanged(), kWhere);
 }
 
-TEST(SmootherParamsTest, EveryFieldChangesAlone) {
-  // Starting from the defaults, each key applied alone changes exactly that key's value in
-  // ToJson(): no key writes into another member, none is ignored.
-  const nlohmann::json defaults = SmootherParams().ToJson();
-  const nlohmann::json changed = AllKeysChanged();
-  ASSERT_EQ(changed.size(), defaults.size());
-  for (auto it = changed.begin(); it != changed.end(); ++it) {
-    ASSERT_NE(it.value(), defaults.at(it.key())) << it.key() << " equals its default";
-    const nlohmann::json out =
-        SmootherParams::FromJson(nlohmann::json{{it.key(), it.value()}}, kSource).ToJson();
-    nlohmann::json expected = defaults;
-    expected[it.key()] = it.value();
-    EXPECT_EQ(out, expected) << it.key();
-  }
+TEST(SmootherParamsTest, UnknownKeyIsAnErrorNamingItsPathAtEveryLevel) {
+  testing::ExpectUnknownKeysRejected<SmootherParams>(kWhere);
 }
 
-TEST(SmootherParamsTest, MagModesAndEmptyInput) {
-  EXPECT_EQ(SmootherParams::FromJson({{"mag_mode", "off"}}, kSource).mag_mode, MagMode::kOff);
-  EXPECT_EQ(SmootherParams::FromJson({{"mag_mode", "full"}}, kSource).mag_mode, MagMode::kFull);
-  EXPECT_EQ(SmootherParams::FromJson({{"mag_mode", "heading"}}, kSource).mag_mode,
-            MagMode::kHeadingOnly);
-  // null and {} give the defaults (heading-only is the documented default).
-  ExpectEqualParams(SmootherParams::FromJson(nullptr, kSource), SmootherParams());
-  ExpectEqualParams(SmootherParams::FromJson(nlohmann::json::object(), kSource), SmootherParams());
-  EXPECT_EQ(SmootherParams().mag_mode, MagMode::kHeadingOnly);
+TEST(SmootherParamsTest, KeysReachTheirMembers) {
+  const SmootherParams p = Read(AllChanged());
+  EXPECT_EQ(p.magnetometer.mode, MagMode::kFull);
+  EXPECT_EQ(p.magnetometer.hard_iron.policy, HardIronPolicy::kAutoCoverage);
+  EXPECT_EQ(p.magnetometer.delay.fixed_s, -0.0123);
+  EXPECT_EQ(p.magnetometer.reference.dip_deg, 61.2);
+  EXPECT_EQ(p.init_filter, "ekf");
+  // A stage's own struct is the leaf: the rest detector's parameters are read into it.
+  const SmootherParams d;
+  EXPECT_NE(p.rest.detection.gyr_norm_max_rad_s, d.rest.detection.gyr_norm_max_rad_s);
+  EXPECT_NE(p.magnetometer.disturbance.hysteresis, d.magnetometer.disturbance.hysteresis);
+  EXPECT_NE(p.noise.gyr_noise_density, d.noise.gyr_noise_density);
+}
+
+TEST(SmootherParamsTest, DefaultsAndEmptyInput) {
+  const io::Json defaults = io::WriteParams(SmootherParams());
+  EXPECT_EQ(io::WriteParams(Read(nullptr)), defaults);
+  EXPECT_EQ(io::WriteParams(Read(io::Json::object())), defaults);
+  EXPECT_EQ(SmootherParams().magnetometer.mode, MagMode::kHeadingOnly);
+  EXPECT_EQ(SmootherParams().magnetometer.hard_iron.policy, HardIronPolicy::kOff);
+  // "Estimate it" is an empty optional, written as null, never a magic 0: a dip of 0 can be
+  // given.
+  EXPECT_TRUE(defaults["magnetometer"]["reference"]["dip_deg"].is_null());
+  EXPECT_EQ(Read({{"magnetometer", {{"reference", {{"dip_deg", 0.0}}}}}})
+                .magnetometer.reference.dip_deg,
+            0.0);
+  EXPECT_FALSE(Read({{"magnetometer", {{"delay", {{"fixed_s", nullptr}}}}}})
+                   .magnetometer.delay.fixed_s.has_value());
   // An integer where a number is expected is fine.
-  EXPECT_EQ(SmootherParams::FromJson({{"knot_rate_hz", 50}}, kSource).knot_rate_hz, 50.0);
+  EXPECT_EQ(Read({{"knot_rate_hz", 50}}).knot_rate_hz, 50.0);
 }
 
-TEST(SmootherParamsTest, UnknownKeyIsAnErrorNamingIt) {
-  const std::string msg = FromJsonError({{"knot_rate", 25.0}});
-  EXPECT_TRUE(Contains(msg, "knot_rate")) << msg;
-  EXPECT_TRUE(Contains(msg, kSource)) << msg;
-}
-
-TEST(SmootherParamsTest, WrongTypeIsAnErrorNamingTheKey) {
-  const nlohmann::json cases[] = {
-      {{"knot_rate_hz", "fast"}},   {{"max_iterations", 2.5}},
-      {{"num_threads", "2"}},       {{"use_rest", 1}},
-      {{"verbose", "yes"}},         {{"init_filter", 3}},
-      {{"mag_noise_rel", nullptr}}, {{"ref_dip_deg", {1, 2}}},
-      {{"compute_covariance", 0}},  {{"outer_iterations", true}},
+TEST(SmootherParamsTest, WrongTypeIsAnErrorNamingTheKeyPath) {
+  const std::pair<io::Json, std::string> cases[] = {
+      {{{"knot_rate_hz", "fast"}}, "smoother params: key 'knot_rate_hz'"},
+      {{{"solver", {{"max_iterations", 2.5}}}}, "smoother params.solver: key 'max_iterations'"},
+      {{{"solver", {{"num_threads", "2"}}}}, "smoother params.solver: key 'num_threads'"},
+      {{{"rest", {{"enabled", 1}}}}, "smoother params.rest: key 'enabled'"},
+      {{{"init_filter", 3}}, "smoother params: key 'init_filter'"},
+      {{{"magnetometer", {{"noise_rel", nullptr}}}}, "smoother params.magnetometer: key "},
+      {{{"magnetometer", {{"reference", {{"dip_deg", {1, 2}}}}}}},
+       "smoother params.magnetometer.reference: key 'dip_deg'"},
+      {{{"compute_covariance", 0}}, "smoother params: key 'compute_covariance'"},
+      {{{"magnetometer", 3}}, "smoother params.magnetometer: must be a JSON object"},
+      {{{"magnetometer", {{"mode", "vertical"}}}}, "smoother params.magnetometer: key 'mode'"},
+      {{{"magnetometer", {{"hard_iron", {{"policy", true}}}}}},
+       "smoother params.magnetometer.hard_iron: key 'policy'"},
   };
-  for (const nlohmann::json& j : cases) {
-    const std::string msg = FromJsonError(j);
-    EXPECT_TRUE(Contains(msg, j.begin().key())) << j.dump() << " -> " << msg;
-    EXPECT_TRUE(Contains(msg, kSource)) << msg;
+  for (const auto& [j, part] : cases) {
+    const std::string msg = ReadError(j);
+    EXPECT_TRUE(Contains(msg, part)) << j.dump() << " -> " << msg;
+    EXPECT_TRUE(Contains(msg, "params.json")) << msg;
   }
+  EXPECT_TRUE(Contains(ReadError(io::Json::array({1, 2})), "params.json")) << "non-object";
 }
 
-TEST(SmootherParamsTest, BadMagModeIsAnErrorNamingTheKey) {
-  for (const nlohmann::json& mode : {nlohmann::json("vertical"), nlohmann::json("Heading"),
-                                     nlohmann::json(1), nlohmann::json(true)}) {
-    const std::string msg = FromJsonError({{"mag_mode", mode}});
-    EXPECT_TRUE(Contains(msg, "mag_mode")) << mode.dump() << " -> " << msg;
-  }
-}
-
-TEST(SmootherParamsTest, NonObjectIsAnError) {
-  const std::string msg = FromJsonError(nlohmann::json::array({1, 2}));
-  EXPECT_TRUE(Contains(msg, kSource)) << msg;
-}
-
-/// The fields that must be strictly positive: noise densities and sigmas (they become
-/// 1/σ square-root informations), rates, segment lengths and counts.
-const char* const kPositiveFields[] = {
-    "knot_rate_hz",         "bias_segment_s",    "gyr_noise_density", "gyr_bias_random_walk",
-    "gyr_bias_prior_sigma", "acc_noise_density", "velocity_sigma",    "velocity_corr_time_s",
-    "mag_noise_rel",        "rest_sigma",        "max_iterations",    "num_threads",
+/// Out-of-range values, each with the key path and the range its message must name. Several
+/// were once accepted: loss scales of 0 reached Ceres' loss constructors, a magnitude threshold
+/// of 0 made every detector score inf (all knots rejected: silently 6-axis), a hysteresis
+/// outside (0, 1] broke the detector's state machine, 0 detection iterations solved nothing
+/// before detection, and one positivity message named no key.
+const std::pair<io::Json, std::string> kOutOfRange[] = {
+    {{{"knot_rate_hz", 0}}, "smoother params: key 'knot_rate_hz' must be a positive number"},
+    {{{"bias_segment_s", -1}}, "key 'bias_segment_s' must be a positive number"},
+    {{{"noise", {{"gyr_noise_density", 0}}}}, "params.noise: key 'gyr_noise_density'"},
+    {{{"gyroscope", {{"bias_random_walk", 0}}}}, "params.gyroscope: key 'bias_random_walk'"},
+    {{{"gyroscope", {{"scale_prior_sigma", 0}}}}, "params.gyroscope: key 'scale_prior_sigma'"},
+    {{{"velocity", {{"huber", -1.0}}}}, "params.velocity: key 'huber' must be a positive"},
+    {{{"magnetometer", {{"cauchy", 0.0}}}}, "params.magnetometer: key 'cauchy'"},
+    {{{"magnetometer", {{"disturbance", {{"norm_threshold_rel", 0}}}}}},
+     "params.magnetometer.disturbance: key 'norm_threshold_rel'"},
+    {{{"magnetometer", {{"disturbance", {{"hysteresis", 1.5}}}}}},
+     "key 'hysteresis' must be in (0, 1]"},
+    {{{"magnetometer", {{"disturbance", {{"hysteresis", 0}}}}}},
+     "key 'hysteresis' must be in (0, 1]"},
+    {{{"magnetometer", {{"reference", {{"dip_deg", 95}}}}}}, "key 'dip_deg' must be in (-90, 90)"},
+    {{{"magnetometer", {{"delay", {{"fixed_s", 2}}}}}}, "key 'fixed_s' must be in [-1, 1]"},
+    {{{"magnetometer", {{"hard_iron", {{"prior_rel", 0}}}}}}, "hard_iron: key 'prior_rel'"},
+    {{{"rest", {{"detection", {{"gyr_norm_max_rad_s", 0}}}}}},
+     "params.rest.detection: key 'gyr_norm_max_rad_s'"},
+    {{{"rest", {{"sigma", 0}}}}, "params.rest: key 'sigma'"},
+    {{{"gyroscope", {{"bias_prior_sigma", 0}}}}, "params.gyroscope: key 'bias_prior_sigma'"},
+    {{{"noise", {{"acc_noise_density", -1}}}}, "params.noise: key 'acc_noise_density'"},
+    {{{"velocity", {{"sigma", 0}}}}, "params.velocity: key 'sigma'"},
+    {{{"velocity", {{"corr_time_s", 0}}}}, "params.velocity: key 'corr_time_s'"},
+    {{{"magnetometer", {{"noise_rel", 0}}}}, "params.magnetometer: key 'noise_rel'"},
+    {{{"magnetometer", {{"disturbance", {{"dip_threshold_deg", 0}}}}}},
+     "disturbance: key 'dip_threshold_deg'"},
+    {{{"magnetometer", {{"disturbance", {{"heading_threshold_deg", -5}}}}}},
+     "disturbance: key 'heading_threshold_deg'"},
+    {{{"solver", {{"max_iterations", 0}}}}, "key 'max_iterations' must be an integer >= 1"},
+    {{{"solver", {{"outer_iterations", 0}}}}, "key 'outer_iterations' must be an integer >= 1"},
+    {{{"solver", {{"detection_iterations", 0}}}}, "key 'detection_iterations'"},
+    {{{"solver", {{"num_threads", -1}}}}, "key 'num_threads' must be an integer >= 1"},
 };
 
-TEST(SmootherParamsTest, NonPositiveNoiseRatesAndCountsAreErrors) {
-  for (const char* key : kPositiveFields) {
-    for (const int value : {0, -1}) {
-      EXPECT_THROW(SmootherParams::FromJson({{key, value}}, kSource), Error)
-          << key << " = " << value;
-    }
+TEST(SmootherParamsTest, OutOfRangeIsAnErrorNamingTheKeyPathAndRange) {
+  for (const auto& [j, part] : kOutOfRange) {
+    const std::string msg = ReadError(j);
+    EXPECT_TRUE(Contains(msg, part)) << j.dump() << " -> " << msg;
   }
+}
+
+TEST(SmootherParamsTest, ValuesSetInCodeGetTheSameRangeErrors) {
+  // Validate() walks the same field list: the value read from JSON would fail with the same
+  // key path and range.
+  SmootherParams p;
+  p.magnetometer.disturbance.hysteresis = 1.5;
+  try {
+    p.Validate("Smooth()");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_TRUE(Contains(e.what(), "Smooth(): smoother params.magnetometer.disturbance: key "
+                                   "'hysteresis' must be in (0, 1]"))
+        << e.what();
+  }
+  p = SmootherParams();
+  p.accelerometer.bias_prior_sigma = 0.0;  // set: must be positive
+  EXPECT_THROW(p.Validate("Smooth()"), Error);
+  p.accelerometer.bias_prior_sigma.reset();  // not set: not estimated, nothing to check
+  EXPECT_NO_THROW(p.Validate("Smooth()"));
+  EXPECT_NO_THROW(SmootherParams().Validate("Smooth()"));
+}
+
+TEST(SmootherParamsTest, DescribeListsEveryKeyWithItsDefaultAndRange) {
+  const std::vector<io::ParamDoc> rows = io::DescribeParams(SmootherParams());
+  std::vector<std::string> leaves;
+  testing::CollectLeaves(io::WriteParams(SmootherParams()), "", &leaves);
+  ASSERT_EQ(rows.size(), leaves.size());
+  bool found = false;
+  for (const io::ParamDoc& r : rows) {
+    if (r.path != "magnetometer.disturbance.hysteresis") continue;
+    found = true;
+    EXPECT_EQ(r.value, "0.6");
+    EXPECT_EQ(r.allowed, "in (0, 1]");
+  }
+  EXPECT_TRUE(found);
 }
 
 }  // namespace

@@ -51,7 +51,7 @@ TEST(SmootherRegressionTest, RotatingExactLogIsRecoveredExactly) {
     return t >= 12.0 && t <= 20.0 ? TumbleRate(t) : Vec3::Zero();
   });
   SmootherParams p;
-  p.acc_at_sample_time = true;
+  p.noise.acc_at_sample_time = true;
   EXPECT_LT(MaxErrorDeg(Smooth(e.log, p).trajectory, e.q), 0.01);
 }
 
@@ -65,7 +65,7 @@ TEST(SmootherRegressionTest, RestFactorsDoNotFreezeASlowOnset) {
     return std::sin(kPi * (t - 12.0) / 8.0) * TumbleRate(t);
   });
   SmootherParams p;
-  p.acc_at_sample_time = true;
+  p.noise.acc_at_sample_time = true;
   EXPECT_LT(MaxErrorDeg(Smooth(e.log, p).trajectory, e.q), 0.05);
 }
 
@@ -79,43 +79,8 @@ TEST(SmootherRegressionTest, ReferenceDipOfAnExactStaticLogIsExact) {
   EXPECT_NEAR(Smooth(e.log).summary.dip_deg, 60.0, 0.01);
 }
 
-// Params (params.cc): the positivity check threw one message for all fields, naming none.
-TEST(SmootherRegressionTest, NonPositiveFieldErrorNamesTheKey) {
-  for (const char* key :
-       {"knot_rate_hz", "bias_segment_s", "gyr_noise_density", "gyr_bias_random_walk",
-        "gyr_bias_prior_sigma", "acc_noise_density", "velocity_sigma", "velocity_corr_time_s",
-        "mag_noise_rel", "rest_sigma", "max_iterations", "num_threads"}) {
-    try {
-      SmootherParams::FromJson({{key, 0}}, "params.json");
-      ADD_FAILURE() << key << " = 0 accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-    }
-  }
-}
-
-// Params (params.cc): loss scales, thresholds (divisors of the detector score) and fractions
-// were not validated: mag_cauchy 0 reached Ceres' loss constructors, mag_norm_threshold_rel 0
-// made every score inf (all knots rejected: silently 6-axis), mag_hysteresis outside (0, 1]
-// broke the state machine, detection_iterations 0 solved nothing before detection.
-TEST(SmootherRegressionTest, UnvalidatedFieldsAreRejected) {
-  const nlohmann::json cases[] = {
-      {{"mag_cauchy", 0.0}},
-      {{"velocity_huber", -1.0}},
-      {{"mag_norm_threshold_rel", 0}},
-      {{"mag_dip_threshold_deg", 0}},
-      {{"mag_heading_threshold_deg", -5}},
-      {{"mag_hysteresis", 1.5}},
-      {{"ref_dip_deg", 95}},
-      {{"mag_hysteresis", 0}},
-      {{"detection_iterations", 0}},
-      {{"mag_hard_iron_prior_rel", 0}},
-      {{"outer_iterations", 0}},
-  };
-  for (const nlohmann::json& j : cases) {
-    EXPECT_THROW(SmootherParams::FromJson(j, "params.json"), Error) << j.dump();
-  }
-}
+// The params regressions (unnamed keys, unvalidated loss scales and thresholds) are cases of
+// tests/smoother/params_test.cc OutOfRangeIsAnErrorNamingTheKeyPathAndRange.
 
 }  // namespace
 }  // namespace mimu::smoother

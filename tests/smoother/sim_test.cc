@@ -29,6 +29,7 @@
 #include "core/conventions.h"
 #include "eval/metrics.h"
 #include "sim/scenarios.h"
+#include "core/params_json.h"
 #include "smoother/smoother.h"
 
 namespace mimu::smoother {
@@ -73,7 +74,7 @@ const SimRun& Smoothed(const std::string& scenario, uint64_t seed,
   Calibration cal = r.sim.true_calibration;
   if (gyro == GyroCalibration::kWithoutBias) cal.gyr_bias.setZero();
   r.calibrated = cal.Apply(r.sim.imu);
-  r.result = Smooth(r.calibrated, SmootherParams::FromJson(params, "test params"));
+  r.result = Smooth(r.calibrated, io::ParamsFromJson<SmootherParams>(params, "test params"));
   return cache.emplace(key, std::move(r)).first->second;
 }
 
@@ -155,12 +156,14 @@ TEST(SmootherSimTest, BRollPitchUnmovedByTheMagnet) {
 TEST(SmootherSimTest, BHeadingOnlyModeDecouplesEvenWithoutRejection) {
   // Rejection off (thresholds out of reach), as in the paper's Test B (Section 3.2): the
   // heading-only factor can still not tilt the estimate, the full-vector factor can.
-  const nlohmann::json no_rejection = {{"mag_norm_threshold_rel", 100.0},
-                                       {"mag_dip_threshold_deg", 180.0},
-                                       {"mag_heading_threshold_deg", 180.0}};
+  const nlohmann::json no_rejection = {
+      {"magnetometer",
+       {{"disturbance",
+         {{"norm_threshold_rel", 100.0}, {"dip_threshold_deg", 180.0},
+          {"heading_threshold_deg", 180.0}}}}}};
   nlohmann::json heading = no_rejection, full = no_rejection;
-  heading["mag_mode"] = "heading";
-  full["mag_mode"] = "full";
+  heading["magnetometer"]["mode"] = "heading";
+  full["magnetometer"]["mode"] = "full";
   const SimRun& rh = Smoothed("B", 1, heading);
   const SimRun& rf = Smoothed("B", 1, full);
   EXPECT_EQ(rh.result.summary.mag_rejected_fraction, 0.0);
@@ -174,7 +177,7 @@ TEST(SmootherSimTest, BHeadingOnlyModeDecouplesEvenWithoutRejection) {
 // --- A: 6-axis ---
 
 TEST(SmootherSimTest, ASixAxisInclinationGoodHeadingUpToAConstant) {
-  const SimRun& r = Smoothed("A", 1, {{"mag_mode", "off"}});
+  const SimRun& r = Smoothed("A", 1, {{"magnetometer", {{"mode", "off"}}}});
   eval::ScoreOptions remove;
   remove.remove_heading_offset = true;
   const eval::OrientationMetrics m =
@@ -248,7 +251,7 @@ TEST_P(SmootherSimFlagTest, FlagsCoverTheDisturbedSamplesAndNoMore) {
   EXPECT_GE(caught, 0.9 * disturbed) << caught << " of " << disturbed;
   // The clean start (the reference window) is not flagged: nothing before the first truly
   // disturbed sample minus the detector's margin (0.5 s) and one knot.
-  const double reach = SmootherParams().mag_margin_s + 0.1;
+  const double reach = SmootherParams().magnetometer.disturbance.margin_s + 0.1;
   int early = 0, late = 0, far = 0;
   for (int k = 0; k < n; ++k) {
     if ((*flag)[k] < 0.5) continue;
@@ -347,9 +350,9 @@ TEST_P(SmootherSimHardIronTest, JointHardIronRecoversAnUncalibratedOffset) {
   const Vec3 b = c.b;
   log.mag.rowwise() += b.transpose();
   SmootherParams forced;
-  forced.estimate_hard_iron = true;
+  forced.magnetometer.hard_iron.policy = HardIronPolicy::kEstimate;
   SmootherParams automatic;
-  automatic.mag_auto_hard_iron_rel = 0.05;
+  automatic.magnetometer.hard_iron.policy = HardIronPolicy::kAutoSphere;
   const SmootherResult on = Smooth(log, forced);
   const SmootherResult aut = Smooth(log, automatic);         // switched on by itself
   const SmootherResult off = Smooth(log, SmootherParams());  // default: off
@@ -374,7 +377,7 @@ TEST(SmootherSimTest, MagnetAttachedForAWhileIsASegmentNotAnUncalibratedSensor) 
   // Scenario A, calibrated, with a magnet of 0.42 F attached over 30–60 s: the whole-log sphere
   // fit is a compromise between the clean and the attached sphere, which must not switch the
   // global hard iron on (measured when written, seed 1: it did, and yaw went to 41°). With
-  // mag_segment_hard_iron the attached stretch is fitted and used again.
+  // the segment hard iron (magnetometer.segments) the attached stretch is fitted and used again.
   OffsetCase c = CalibratedA(1);
   const sim::SimOutput& s = c.sim;
   ImuLog& log = c.log;
@@ -383,13 +386,13 @@ TEST(SmootherSimTest, MagnetAttachedForAWhileIsASegmentNotAnUncalibratedSensor) 
   for (int k = 0; k < log.size(); ++k)
     if (attached(k)) log.mag.row(k) += b.transpose();
   SmootherParams automatic;
-  automatic.mag_auto_hard_iron_rel = 0.05;
+  automatic.magnetometer.hard_iron.policy = HardIronPolicy::kAutoSphere;
   const SmootherResult plain = Smooth(log, automatic);
   EXPECT_FALSE(plain.summary.hard_iron_auto);
   EXPECT_FALSE(plain.summary.hard_iron_estimated);
   EXPECT_LT(eval::ScoreOrientation(plain.trajectory, s.truth).all.yaw_deg, 0.5);
   SmootherParams seg;
-  seg.mag_segment_hard_iron = true;
+  seg.magnetometer.segments.enabled = true;
   const SmootherResult r = Smooth(log, seg);
   EXPECT_LT(eval::ScoreOrientation(r.trajectory, s.truth).all.yaw_deg, 0.5);
   const VecX& comp = *r.trajectory.extra.Find("mag_compensated");
@@ -406,7 +409,7 @@ TEST(SmootherSimTest, MagnetAttachedForAWhileIsASegmentNotAnUncalibratedSensor) 
   EXPECT_EQ(out, 0);
   // The same in full-vector mode: the compensated knots must use their segment's hard iron
   // (with the global one, yaw was 9.2–12.4° on seeds 1–3; now 0.04–0.08°).
-  seg.mag_mode = MagMode::kFull;
+  seg.magnetometer.mode = MagMode::kFull;
   const SmootherResult full = Smooth(log, seg);
   EXPECT_GT(full.trajectory.extra.Find("mag_compensated")->mean(), 0.3);
   EXPECT_LT(eval::ScoreOrientation(full.trajectory, s.truth).all.yaw_deg, 0.5);
@@ -427,7 +430,7 @@ TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
   for (int k = 0; k < log.size(); ++k)
     if (log.t[k] >= 40.0 && log.t[k] < 55.0) log.mag.row(k) += magnet.transpose();
   SmootherParams forced;
-  forced.estimate_hard_iron = true;
+  forced.magnetometer.hard_iron.policy = HardIronPolicy::kEstimate;
   const SmootherResult r = Smooth(log, forced);
   EXPECT_LT((r.summary.hard_iron_start - b).norm(), 0.01 * F);
   EXPECT_LT((r.summary.hard_iron - b).norm(), 0.01 * F);
@@ -442,7 +445,7 @@ TEST(SmootherSimTest, ForcedHardIronAfterALongRest) {
   OffsetCase c = CalibratedA(2, 200.0);
   c.log.mag.rowwise() += c.b.transpose();
   SmootherParams forced;
-  forced.estimate_hard_iron = true;
+  forced.magnetometer.hard_iron.policy = HardIronPolicy::kEstimate;
   const SmootherResult r = Smooth(c.log, forced);
   EXPECT_LT((r.summary.hard_iron_start - c.b).norm(), 0.01 * c.F);
   EXPECT_LT((r.summary.hard_iron - c.b).norm(), 0.01 * c.F);
@@ -466,7 +469,7 @@ TEST(SmootherSimTest, ForcedHardIronFromZeroWithLittleRotation) {
     const Vec3 b = Vec3(0.6, -0.5, 0.62).normalized() * 0.05 * F;
     log.mag.rowwise() += b.transpose();
     SmootherParams forced;
-    forced.estimate_hard_iron = true;
+    forced.magnetometer.hard_iron.policy = HardIronPolicy::kEstimate;
     const SmootherResult on = Smooth(log, forced);
     const SmootherResult off = Smooth(log, SmootherParams());
     EXPECT_EQ(on.summary.hard_iron_start, Vec3::Zero()) << "seed " << seed;  // fit refused
@@ -481,7 +484,7 @@ TEST(SmootherSimTest, ForcedHardIronFromZeroWithLittleRotation) {
 TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
   // Test A calibrated with the simulator's true calibration except its soft iron (the sensor
   // model's ellipsoid, scale std 5 %, off-diagonal 2 %), so the log reads
-  // m = (R A_true Rᵀ)⁻¹ m_true with R the magnetometer-to-IMU rotation. estimate_soft_iron must
+  // m = (R A_true Rᵀ)⁻¹ m_true with R the magnetometer-to-IMU rotation. soft_iron.estimate must
   // recover that correction up to its isotropic scale (trace 3) and yaw must come back to the
   // clean log's, without touching roll and pitch (heading-only). Measured when written, seeds
   // 1–3: yaw 0.94 / 0.76 / 0.89° uncorrected, hard iron alone 0.36 / 2.01 / 1.64°, with the soft
@@ -497,7 +500,7 @@ TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
     expected *= 3.0 / expected.trace();
     ASSERT_GT((expected - Mat3::Identity()).cwiseAbs().maxCoeff(), 0.02);  // a real distortion
     SmootherParams soft;
-    soft.estimate_soft_iron = true;
+    soft.magnetometer.soft_iron.estimate = true;
     const SmootherResult on = Smooth(log, soft);
     const SmootherResult off = Smooth(log, SmootherParams());
     EXPECT_TRUE(on.summary.soft_iron_estimated);
@@ -517,12 +520,12 @@ TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
 
 TEST(SmootherSimTest, SoftIronStaysOffWithoutRotation) {
   // Test D (a static sensor, an iron object brought near): the clean knots cover no field
-  // directions, so estimate_soft_iron must not switch the soft iron on; unguarded its 5
+  // directions, so soft_iron.estimate must not switch the soft iron on; unguarded its 5
   // parameters absorbed the disturbance and yaw went from 0.01–0.02° to 6.9–8.6° (seeds 1–3,
   // found in review).
   for (uint64_t seed : {1, 2}) {
     const SimRun& plain = Smoothed("D", seed);
-    const SimRun& r = Smoothed("D", seed, {{"estimate_soft_iron", true}});
+    const SimRun& r = Smoothed("D", seed, {{"magnetometer", {{"soft_iron", {{"estimate", true}}}}}});
     EXPECT_FALSE(r.result.summary.soft_iron_estimated) << "seed " << seed;
     EXPECT_EQ(r.result.summary.soft_iron, Mat3::Identity()) << "seed " << seed;
     EXPECT_LT(r.result.summary.mag_direction_coverage, 0.05) << "seed " << seed;
@@ -539,7 +542,7 @@ TEST(SmootherSimTest, AutomaticHardIronStaysOffOnCalibratedLogs) {
   // 1.25–1.65 F: the sphere fit either finds no centre far from zero or is refused.
   for (const std::string scenario : {"A", "E30", "E60"}) {
     for (uint64_t seed : {1, 2}) {
-      const SimRun& r = Smoothed(scenario, seed, {{"mag_auto_hard_iron_rel", 0.05}});
+      const SimRun& r = Smoothed(scenario, seed, {{"magnetometer", {{"hard_iron", {{"policy", "auto_sphere"}}}}}});
       EXPECT_FALSE(r.result.summary.hard_iron_auto) << scenario << " seed " << seed;
       EXPECT_FALSE(r.result.summary.hard_iron_estimated) << scenario << " seed " << seed;
     }
@@ -552,10 +555,11 @@ TEST(SmootherSimTest, AutomaticHardIronStaysOffOnCalibratedLogs) {
 /// noise 0.01 °/s/√Hz, bias random walk 1e-4 °/s/√s, accelerometer 200 µg/√Hz, and no rate
 /// error (the true calibration removes scale and misalignment).
 nlohmann::json TrueNoiseParams() {
-  return {{"gyr_noise_density", 0.01 * kDegToRad},
-          {"gyr_bias_random_walk", 1e-4 * kDegToRad},
-          {"gyr_rate_error", 0.0},
-          {"acc_noise_density", 200e-6 * 9.80665},
+  return {{"noise",
+           {{"gyr_noise_density", 0.01 * kDegToRad},
+            {"gyr_rate_error", 0.0},
+            {"acc_noise_density", 200e-6 * 9.80665}}},
+          {"gyroscope", {{"bias_random_walk", 1e-4 * kDegToRad}}},
           {"compute_covariance", true}};
 }
 

@@ -84,7 +84,7 @@ TEST(SmootherSmoothTest, RejectsShortAndInvalidLogs) {
 }
 
 TEST(SmootherSmoothTest, ParamsOutOfRangeAreAClearError) {
-  // Params built in code (not read by FromJson) are checked by Smooth() too.
+  // Params built in code (not read from JSON) are checked by Smooth() too.
   const ExactLog e = MakeExactLog(1.0, Quat::Identity(), Vec3::Zero(),
                                   [](double) -> Vec3 { return Vec3::Zero(); });
   SmootherParams p;
@@ -98,7 +98,7 @@ TEST(SmootherSmoothTest, ParamsOutOfRangeAreAClearError) {
         << err.what();
   }
   p = SmootherParams();
-  p.max_iterations = 0;
+  p.solver.max_iterations = 0;
   EXPECT_THROW(Smooth(e.log, p), Error);
 }
 
@@ -116,7 +116,7 @@ TEST(SmootherSmoothTest, ZeroMagnetometerIsAClearError) {
         << err.what();
   }
   SmootherParams off;
-  off.mag_mode = MagMode::kOff;
+  off.magnetometer.mode = MagMode::kOff;
   EXPECT_NO_THROW(Smooth(e.log, off));
 }
 

@@ -1,0 +1,229 @@
+// The Ceres problem of the smoother and its solve: the only translation unit that instantiates
+// the autodiff residuals of smoother/factors.h (they compile slowly). The order in which blocks
+// and residuals are added fixes the problem's layout, so it is kept stable: a reordering
+// changes results in the last digits.
+#include <ceres/normal_prior.h>
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "smoother/covariance.h"
+#include "smoother/factors.h"
+#include "smoother/stages.h"
+
+namespace mimu::smoother::internal {
+namespace {
+
+/// Stiffness of the 6-axis heading gauge at the first knot (information, 1/rad).
+constexpr double kHeadingGaugeInfo = 1e3;
+/// Lower bound of the estimated field magnitude, relative to the reference.
+constexpr double kMinFieldRel = 1e-6;
+
+/// Gyro and accelerometer factors, velocity prior and rest between the knots, and the gyro
+/// bias's prior and random walk.
+void AddInertialFactors(Context* c, ceres::Problem* problem) {
+  const SmootherParams& p = c->p;
+  State& st = c->st;
+  const bool estimate_scale = p.gyroscope.scale_prior_sigma.has_value();
+  if (estimate_scale) {
+    problem->AddResidualBlock(ScalePrior::Create(1.0 / *p.gyroscope.scale_prior_sigma), nullptr,
+                              st.gyr_scale);
+  }
+  problem->AddParameterBlock(st.acc_bias, 3);
+  if (p.accelerometer.bias_prior_sigma) {
+    problem->AddResidualBlock(
+        Vec3Prior::Create(Vec3::Zero(), 1.0 / *p.accelerometer.bias_prior_sigma), nullptr,
+        st.acc_bias);
+  } else {
+    problem->SetParameterBlockConstant(st.acc_bias);
+  }
+  const VelocityPriorParams& vp = p.velocity;
+  const double vel_info_per_s = 1.0 / (vp.sigma * vp.sigma * vp.corr_time_s);
+  for (int i = 0; i < c->ni; ++i) {
+    const KnotInterval& k = c->iv[i];
+    double* bias = st.bs(c->knot_bias_seg[i]);
+    if (estimate_scale) {
+      problem->AddResidualBlock(GyroScaleFactor::Create(k), nullptr, st.qk(i), st.qk(i + 1), bias,
+                                st.gyr_scale);
+    } else {
+      problem->AddResidualBlock(GyroFactor::Create(k), nullptr, st.qk(i), st.qk(i + 1), bias);
+    }
+    problem->AddResidualBlock(VelocityFactor::Create(k), nullptr, st.qk(i), st.vk(i),
+                              st.vk(i + 1), st.acc_bias);
+    problem->AddResidualBlock(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)),
+                              new ceres::HuberLoss(vp.huber), st.vk(i));
+    bool all_rest = true;
+    for (int s = c->knots[i]; s <= c->knots[i + 1] && all_rest; ++s) all_rest = c->rest[s];
+    if (all_rest) {
+      problem->AddResidualBlock(RestFactor::Create(1.0 / p.rest.sigma), nullptr, st.qk(i),
+                                st.qk(i + 1));
+    }
+  }
+  // Gyro bias: weak prior on the first segment, random walk between segments.
+  problem->AddResidualBlock(
+      Vec3Prior::Create(c->bias_prior_mean, 1.0 / p.gyroscope.bias_prior_sigma), nullptr,
+      st.bs(0));
+  const double rw_sigma = p.gyroscope.bias_random_walk * std::sqrt(p.bias_segment_s);
+  for (int g = 0; g + 1 < c->nseg; ++g) {
+    problem->AddResidualBlock(RandomWalkFactor::Create(1.0 / rw_sigma), nullptr, st.bs(g),
+                              st.bs(g + 1));
+  }
+}
+
+/// The full field vector of knot i, with the soft iron outside compensated segments and the
+/// knot's own hard iron (a compensated segment's knots with their segment's: with the global
+/// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A); heading_only
+/// wraps it so that it moves only heading.
+void AddFullVector(Context* c, int i, double info, bool heading_only, ceres::Problem* problem) {
+  State& st = c->st;
+  const bool with_soft = c->soft_iron_on && st.knot_seg[i] < 0;
+  ceres::CostFunction* f = with_soft ? MagFullSoftFactor::Create(c->iv[i], info)
+                                     : MagFullFactor::Create(c->iv[i], info);
+  if (heading_only) f = new HeadingOnlyJacobian(f);
+  auto* loss = new ceres::CauchyLoss(c->p.magnetometer.cauchy);
+  if (with_soft) {
+    problem->AddResidualBlock(f, loss, st.qk(i), st.field, st.hard_iron, st.soft_iron);
+  } else {
+    problem->AddResidualBlock(f, loss, st.qk(i), st.field, st.HardIronAt(i));
+  }
+}
+
+/// One magnetometer residual per clean knot; returns how many.
+int AddMagFactors(Context* c, ceres::Problem* problem) {
+  const MagnetometerParams& m = c->p.magnetometer;
+  State& st = c->st;
+  // The magnetometer noise averages over the samples a knot spans.
+  const double mag_info = std::sqrt(static_cast<double>(c->interval)) / c->mag_sigma;
+  int n_mag = 0;
+  for (int i = 0; i < c->ni; ++i) {
+    if (c->mag_bad[i]) continue;
+    ++n_mag;
+    if (m.mode == MagMode::kFull) {
+      AddFullVector(c, i, mag_info, false, problem);
+      continue;
+    }
+    // Soft rejection below the threshold: a knot whose field deviates by a fraction s of the
+    // threshold counts with information 1/(1 + (k s)²).
+    const double soft =
+        1.0 / std::sqrt(1.0 + std::pow(m.disturbance.soft_weight * c->mag_score[i], 2));
+    if (c->hard_iron_on && st.knot_seg[i] < 0) {
+      // With the joint hard iron, the full field vector against the tilt that gyro and
+      // accelerometer give, still wrapped so that it moves only heading: the hard iron and the
+      // field (magnitude and dip) see all three components, roll and pitch none.
+      AddFullVector(c, i, mag_info * soft, true, problem);
+      continue;
+    }
+    const double horiz = c->F_ref * std::cos(c->dip_ref);
+    problem->AddResidualBlock(
+        new HeadingOnlyJacobian(MagHeadingFactor::Create(c->iv[i], mag_info * horiz * soft)),
+        new ceres::CauchyLoss(m.cauchy), st.qk(i), st.HardIronAt(i));
+    if (st.knot_seg[i] >= 0) {
+      problem->AddResidualBlock(MagNormFactor::Create(c->iv[i], mag_info),
+                                new ceres::CauchyLoss(m.cauchy), st.field, st.HardIronAt(i));
+    }
+  }
+  return n_mag;
+}
+
+/// Priors of the magnetometer's calibration blocks, or the blocks held constant.
+void AddMagPriors(Context* c, int n_mag, ceres::Problem* problem) {
+  const MagnetometerParams& m = c->p.magnetometer;
+  State& st = c->st;
+  const double hi_sigma = m.hard_iron.prior_rel * c->F_ref;
+  // Segment hard irons: a weak prior at their least-squares start keeps them regular.
+  for (size_t g = 0; 3 * g < st.seg_hi.size(); ++g) {
+    double* h = &st.seg_hi[3 * g];
+    problem->AddResidualBlock(Vec3Prior::Create(Vec3(h[0], h[1], h[2]), 1.0 / hi_sigma), nullptr,
+                              h);
+  }
+  if (c->hard_iron_on && n_mag > 0) {
+    // Centred on the sphere-fit start (zero without one), like the segment hard irons.
+    problem->AddResidualBlock(Vec3Prior::Create(c->hard_iron_start, 1.0 / hi_sigma), nullptr,
+                              st.hard_iron);
+  } else {
+    problem->SetParameterBlockConstant(st.hard_iron);
+  }
+  if (c->soft_iron_on && n_mag > 0) {
+    const Eigen::Matrix<double, 5, 5> info =
+        Eigen::Matrix<double, 5, 5>::Identity() / m.soft_iron.prior_sigma;
+    problem->AddResidualBlock(new ceres::NormalPrior(info, Eigen::Matrix<double, 5, 1>::Zero()),
+                              nullptr, st.soft_iron);
+  } else {
+    problem->SetParameterBlockConstant(st.soft_iron);
+  }
+  const bool field_free = m.mode == MagMode::kFull || (c->hard_iron_on && m.mode != MagMode::kOff);
+  if (field_free && n_mag > 0) {
+    problem->SetParameterLowerBound(st.field, 0, kMinFieldRel * c->F_ref);
+  } else {
+    problem->SetParameterBlockConstant(st.field);
+  }
+}
+
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+}  // namespace
+
+void BuildProblem(Context* c, ceres::Problem* problem) {
+  State& st = c->st;
+  for (int i = 0; i < c->nk; ++i) {
+    problem->AddParameterBlock(st.qk(i), 4, &c->quat_manifold);
+    problem->AddParameterBlock(st.vk(i), 3);
+  }
+  for (int g = 0; g < c->nseg; ++g) problem->AddParameterBlock(st.bs(g), 3);
+  AddInertialFactors(c, problem);
+  int n_mag = 0;
+  if (c->use_mag) {
+    problem->AddParameterBlock(st.hard_iron, 3);
+    problem->AddParameterBlock(st.soft_iron, 5);
+    problem->AddParameterBlock(st.field, 2);
+    n_mag = AddMagFactors(c, problem);
+    AddMagPriors(c, n_mag, problem);
+  }
+  if (!c->use_mag || n_mag == 0) {
+    // 6-axis gauge: pin the heading of the first knot.
+    problem->AddResidualBlock(HeadingGauge::Create(st.Q(0), kHeadingGaugeInfo), nullptr,
+                              st.qk(0));
+  }
+}
+
+void SolveProblem(int it, Context* c, ceres::Problem* problem) {
+  const SolverParams& sp = c->p.solver;
+  const bool last_solve = it + 1 == sp.outer_iterations;
+  ceres::Solver::Options opts;
+  opts.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  opts.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  opts.num_threads = sp.num_threads;
+  // The solves before the last only feed the disturbance detector.
+  opts.max_num_iterations =
+      last_solve ? sp.max_iterations : std::min(sp.max_iterations, sp.detection_iterations);
+  opts.minimizer_progress_to_stdout = sp.verbose;
+  opts.function_tolerance = 1e-7;
+  // Every solve starts near its optimum (a filter pass, then the previous solve), so LM may
+  // take full Gauss-Newton steps from the start (halves the iterations at identical results).
+  opts.initial_trust_region_radius = 1e8;
+  const auto ts = std::chrono::steady_clock::now();
+  ceres::Solve(opts, problem, &c->last);
+  c->solve_time_s += Seconds(ts, std::chrono::steady_clock::now());
+  if (it == 0) c->initial_cost = c->last.initial_cost;
+  c->iterations += static_cast<int>(c->last.iterations.size());
+  if (sp.verbose) LOG(INFO) << c->last.FullReport();
+  if (!c->last.IsSolutionUsable() || !last_solve || !c->p.compute_covariance) return;
+  // Marginal covariance of each knot's orientation error, by selected inversion
+  // (smoother/covariance.h; linear in the length, where ceres::Covariance is quadratic). It is
+  // in the manifold's tangent space, δ with Plus(q, δ) = [sin|δ| δ/|δ|, cos|δ|] ⊗ q, a rotation
+  // of 2δ in the earth frame, so the rotation-vector covariance is 4 Σ_δ.
+  std::vector<double*> blocks(c->nk);
+  for (int i = 0; i < c->nk; ++i) blocks[i] = c->st.qk(i);
+  if (TangentCovariances(problem, blocks, sp.num_threads, &c->knot_cov)) {
+    for (Mat3& cov : c->knot_cov) cov *= 4.0;
+  } else {
+    LOG(WARNING) << "smoother: orientation covariance is not available (the problem is "
+                    "rank-deficient or could not be evaluated)";
+  }
+}
+
+}  // namespace mimu::smoother::internal
