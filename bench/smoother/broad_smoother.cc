@@ -342,7 +342,7 @@ int Run(int argc, char** argv) {
     j["trial"] = trial.name;
     j["samples"] = trial.imu.size();
     j["median_runtime_s"] = r.median_runtime_s;
-    j["summary"] = r.summary.ToJson();
+    j["summary"] = mimu::io::WriteParams(r.summary);
     if (diagnostics) {
       auto rmse = [](const mimu::eval::RmseSet& x) {
         return nlohmann::json{{"total_deg", x.total_deg},
@@ -495,7 +495,7 @@ int Run(int argc, char** argv) {
                              : "-",
                 FormatNumber(r.median_runtime_s, 3)});
       nlohmann::json j = r.metrics.ToJson();
-      j["summary"] = r.summary.ToJson();
+      j["summary"] = mimu::io::WriteParams(r.summary);
       if (b != nullptr) j["hard_iron"] = {b->x(), b->y(), b->z()};
       jhard[key] = j;
     };

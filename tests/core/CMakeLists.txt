@@ -5,6 +5,7 @@ mimu_add_test(core_tests
     broad_mat_test.cc
     json_io_test.cc
     params_json_test.cc
+    params_test.cc
     signal_test.cc
     data_excerpt_test.cc
   LIBS mimu_core PkgConfig::MATIO)  # matio: tests write malformed .mat files

@@ -9,11 +9,13 @@
 
 #include "core/conventions.h"
 #include "core/error.h"
+#include "tests/core/expect_error.h"
 #include "tests/smoother/exact_log.h"
 
 namespace mimu::smoother {
 namespace {
 
+using mimu::testing::ExpectErrorContains;
 using testing::ExactLog;
 using testing::kDipRad;
 using testing::kFieldUt;
@@ -174,13 +176,17 @@ TEST(SmootherStagesTest, InitMagnetometerReadsTheReferenceOrTakesTheGivenOne) {
 }
 
 TEST(SmootherStagesTest, InitMagnetometerRefusesAZeroField) {
+  // Zero during the reference window only (an all-zero magnetometer is refused earlier, by the
+  // initialisation filter).
   ExactLog e = RestTurnRest();
-  e.log.mag.setZero();
+  for (int k = 0; k < e.log.size(); ++k)
+    if (e.log.t[k] <= 2.5) e.log.mag.row(k).setZero();
   SmootherParams p;
   p.magnetometer.delay.fixed_s = 0.0;
+  p.magnetometer.reference.window_s = 2.0;
   internal::Context c(p);
   PrepareUpToPreintegration(e.log, &c);
-  EXPECT_THROW(internal::InitMagnetometer(&c), Error);
+  ExpectErrorContains([&] { internal::InitMagnetometer(&c); }, {"magnetometer reads zero"});
 }
 
 TEST(SmootherStagesTest, BuildProblemAddsOneFactorSetPerKnotInterval) {
