@@ -28,7 +28,7 @@
 //    difference between the magnetometer's north and the reference's.
 // --hard-iron additionally smooths 33_disturbed_attached_magnet_2cm (issue 5's hard-iron trial)
 // and 27_disturbed_phone_vibration_B (a phone on the sensor: a hard iron) with the joint hard-iron
-// estimate off and on (estimate_hard_iron), and, as a check of the premise rather than a
+// estimate off and on (magnetometer.hard_iron.policy off / estimate), and, as a check of the premise rather than a
 // method, with the hard iron fitted against the reference orientation over the samples the
 // smoother kept, applied as a calibration (estimate off).
 // --json OUT writes every figure, per trial, with the diagnostics under "diagnostics" when
@@ -48,6 +48,7 @@
 #include "core/error.h"
 #include "core/io/broad_mat.h"
 #include "core/io/json_io.h"
+#include "core/params_json.h"
 #include "core/signal.h"
 #include "eval/broad_diagnostics.h"
 #include "eval/broad_reference.h"
@@ -152,7 +153,7 @@ std::string ScoreTable(const std::vector<TrialRun>& runs,
     j["trial"] = r.name;
     j["samples"] = r.samples;
     j["median_runtime_s"] = r.median_runtime_s;
-    j["summary"] = r.summary.ToJson();
+    j["summary"] = mimu::io::WriteParams(r.summary);
     if (diagnostics) j["diagnostics"] = r.diagnostics.ToJson();
     auto it = vqf.find(r.name);
     if (it != vqf.end()) {
@@ -230,15 +231,15 @@ nlohmann::json HardIronTrial(const std::string& path, const std::string& hard_ir
                            : "-",
               FormatNumber(r.median_runtime_s, 3)});
     nlohmann::json j = r.metrics.ToJson();
-    j["summary"] = r.summary.ToJson();
+    j["summary"] = mimu::io::WriteParams(r.summary);
     if (b != nullptr) j["hard_iron"] = {b->x(), b->y(), b->z()};
     jhard[key] = j;
   };
   mimu::smoother::SmootherParams p = params;
-  p.estimate_hard_iron = false;
+  p.magnetometer.hard_iron.policy = mimu::smoother::HardIronPolicy::kOff;
   const TrialRun off = SmoothAndScore(trial, p, runs);
   add_row("joint estimate off", "off", off, nullptr);
-  p.estimate_hard_iron = true;
+  p.magnetometer.hard_iron.policy = mimu::smoother::HardIronPolicy::kEstimate;
   const TrialRun on = SmoothAndScore(trial, p, runs);
   add_row("joint estimate on", "on", on, &on.summary.hard_iron);
   // Not a method, a check of the premise: the hard iron fitted against the REFERENCE
@@ -259,7 +260,7 @@ nlohmann::json HardIronTrial(const std::string& path, const std::string& hard_ir
   if (fit.ok) {
     mimu::io::BroadTrial corrected = trial;
     corrected.imu.mag.rowwise() -= fit.hard_iron.transpose();
-    p.estimate_hard_iron = false;
+    p.magnetometer.hard_iron.policy = mimu::smoother::HardIronPolicy::kOff;
     const TrialRun oracle = SmoothAndScore(corrected, p, runs);
     add_row("reference fit, as calibration", "reference_fit", oracle, &fit.hard_iron);
   }
@@ -282,12 +283,13 @@ int Run(const Options& o) {
   const mimu::smoother::SmootherParams params =
       o.params.empty()
           ? mimu::smoother::SmootherParams()
-          : mimu::smoother::SmootherParams::FromJson(mimu::io::ReadJsonFile(o.params), o.params);
+          : mimu::io::ParamsFromJson<mimu::smoother::SmootherParams>(
+                mimu::io::ReadJsonFile(o.params), o.params + ": smoother params");
   const std::string dir = mimu::eval::DefaultBroadDir();
 
   std::cout << "Smoother on BROAD (" << dir << "): RMSE in deg over movement == 1, as given; "
             << "runtime = median of " << o.runs << " run(s), wall clock, num_threads "
-            << params.num_threads << "\n"
+            << params.solver.num_threads << "\n"
             << "Offline VQF: ../shared/broad/README.md 'Reference figures on these files' "
                "(Laidig & Seel 2023 C++ implementation, default parameters, 9-axis)\n"
             << "BROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0\n\n";
@@ -333,7 +335,7 @@ int Run(const Options& o) {
     std::vector<std::string> names;
     for (const TrialRun& r : runs) names.push_back(r.name);
     nlohmann::json j = {{"dir", dir},
-                        {"params", params.ToJson()},
+                        {"params", mimu::io::WriteParams(params)},
                         {"trials", jtrials},
                         {"mean", broad.mean.ToJson()},
                         {"vqf_offline_mean", VqfJson(mimu::eval::OfflineVqfMeanOver(names))}};
