@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/conventions.h"
+#include "core/params.h"
 
 namespace mimu::sim {
 
@@ -26,7 +27,7 @@ struct EarthFieldParams {
 
   template <class V>
   void Visit(V& v) {
-    v("magnitude_ut", &magnitude_ut);
+    v("magnitude_ut", &magnitude_ut, io::Positive());
     v("dip_deg", &dip_deg);
     v("declination_deg", &declination_deg);
   }

@@ -13,6 +13,7 @@
 #include <optional>
 #include <vector>
 
+#include "core/params.h"
 #include "core/types.h"
 #include "sim/motion.h"
 
@@ -59,13 +60,13 @@ struct MocapParams {
 
   template <class V>
   void Visit(V& v) {
-    v("rate_hz", &rate_hz);
+    v("rate_hz", &rate_hz, io::Positive());
     v("orientation_noise_deg", &orientation_noise_deg);
-    v("num_markers", &num_markers);
+    v("num_markers", &num_markers, io::Closed(0, kMaxMarkers));
     v("marker_noise_m", &marker_noise_m);
     v("cluster_radius_m", &cluster_radius_m);
     v("marker_gap_rate_per_s", &marker_gap_rate_per_s);
-    v("gap_min_s", &gap_min_s);
+    v("gap_min_s", &gap_min_s, io::AtLeast(0.0));
     v("gap_max_s", &gap_max_s);
     v("orientation_gap_rate_per_s", &orientation_gap_rate_per_s);
     v("time_offset_max_s", &time_offset_max_s);

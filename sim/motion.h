@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/conventions.h"
+#include "core/params.h"
 #include "core/types.h"
 #include "sim/random.h"
 
@@ -44,7 +45,7 @@ struct MotionParams {
 
   template <class V>
   void Visit(V& v) {
-    v("rotation_harmonics", &rotation_harmonics);
+    v("rotation_harmonics", &rotation_harmonics, io::Closed(1, 8));
     v("rotation_min_frequency_hz", &rotation_min_frequency_hz);
     v("rotation_max_frequency_hz", &rotation_max_frequency_hz);
     v("ramp_s", &ramp_s);

@@ -331,27 +331,10 @@ SimParams DefaultSimParams(Scenario scenario) {
 }
 
 void CheckSimParams(const SimParams& p) {
-  auto require = [](bool ok, const std::string& what) {
-    if (!ok) throw Error("params: " + what);
-  };
-  require(p.rate_hz > 0.0, "rate_hz must be > 0");
-  require(p.mocap.rate_hz > 0.0, "mocap.rate_hz must be > 0");
-  require(p.mocap.num_markers >= 0 && p.mocap.num_markers <= kMaxMarkers,
-          "mocap.num_markers must be in [0, " + std::to_string(kMaxMarkers) + "]");
-  require(p.mocap.gap_min_s >= 0.0 && p.mocap.gap_max_s >= p.mocap.gap_min_s,
-          "mocap gap durations must satisfy 0 <= gap_min_s <= gap_max_s");
-  require(p.motion.rotation_harmonics >= 1 && p.motion.rotation_harmonics <= 8,
-          "motion.rotation_harmonics must be in [1, 8]");
-  require(p.field.magnitude_ut > 0.0, "field.magnitude_ut must be > 0");
-  require(p.scenario.b.approaches >= 0, "scenario.B.approaches must be >= 0");
-  require(p.scenario.calibration.orientations >= 1,
-          "scenario.calibration.orientations must be >= 1");
-  require(p.scenario.alignment.cycles >= 1 && p.scenario.alignment.frequency_hz > 0.0,
-          "scenario.alignment needs cycles >= 1 and frequency_hz > 0");
-  for (const DisturbanceTarget* t :
-       {&p.scenario.b.peak, &p.scenario.c.hold, &p.scenario.d.hold, &p.scenario.e.at_p2}) {
-    require(t->distance_m > 0.0 && t->magnitude_ratio > 0.0,
-            "disturbance targets need distance_m > 0 and magnitude_ratio > 0");
+  // Single-field ranges are declared in the Visit() lists; only relations between fields here.
+  io::CheckParams(p, "params");
+  if (!(p.mocap.gap_max_s >= p.mocap.gap_min_s)) {
+    throw Error("params.mocap: key 'gap_max_s' must be >= gap_min_s");
   }
 }
 

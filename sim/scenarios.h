@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "core/params.h"
 #include "core/types.h"
 #include "sim/magnetic.h"
 #include "sim/mocap.h"
@@ -58,10 +59,10 @@ struct DisturbanceTarget {
 
   template <class V>
   void Visit(V& v) {
-    v("magnitude_ratio", &magnitude_ratio);
+    v("magnitude_ratio", &magnitude_ratio, io::Positive());
     v("dip_change_deg", &dip_change_deg);
     v("heading_change_deg", &heading_change_deg);
-    v("distance_m", &distance_m);
+    v("distance_m", &distance_m, io::Positive());
   }
 };
 
@@ -113,7 +114,7 @@ struct TestBParams {
   template <class V>
   void Visit(V& v) {
     v("init_static_s", &init_static_s);
-    v("approaches", &approaches);
+    v("approaches", &approaches, io::AtLeast(0));
     v("approach_s", &approach_s);
     v("hold_s", &hold_s);
     v("retreat_s", &retreat_s);
@@ -211,7 +212,7 @@ struct CalibrationScenarioParams {
   template <class V>
   void Visit(V& v) {
     v("init_static_s", &init_static_s);
-    v("orientations", &orientations);
+    v("orientations", &orientations, io::AtLeast(1));
     v("hold_s", &hold_s);
     v("peak_speed_dps", &peak_speed_dps);
     v("max_twist_deg", &max_twist_deg);
@@ -232,8 +233,8 @@ struct AlignmentScenarioParams {
   void Visit(V& v) {
     v("init_static_s", &init_static_s);
     v("amplitude_deg", &amplitude_deg);
-    v("frequency_hz", &frequency_hz);
-    v("cycles", &cycles);
+    v("frequency_hz", &frequency_hz, io::Positive());
+    v("cycles", &cycles, io::AtLeast(1));
     v("axis_jitter_deg", &axis_jitter_deg);
     v("hold_s", &hold_s);
   }
@@ -282,7 +283,7 @@ struct SimParams {
 
   template <class V>
   void Visit(V& v) {
-    v("rate_hz", &rate_hz);
+    v("rate_hz", &rate_hz, io::Positive());
     v.Section("motion", &motion);
     v.Section("gyroscope", &sensor.gyroscope);
     v.Section("accelerometer", &sensor.accelerometer);
