@@ -99,6 +99,14 @@ void ParamsReader::Finish() const {
   }
 }
 
+void ParamsReader::InHalfOpenRange(const char* key, double lo, double hi, double* out) {
+  (*this)(key, out);
+  if (!(*out >= lo && *out < hi)) {
+    ThrowMustBe(key, "in [" + std::to_string(lo) + ", " + std::to_string(hi) + "), got " +
+                         std::to_string(*out));
+  }
+}
+
 const Json* ParamsReader::Find(const char* key) {
   read_.insert(key);
   if (!j_.is_object()) return nullptr;

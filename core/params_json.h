@@ -111,6 +111,9 @@ class ParamsReader {
   std::string Path(const char* key) const { return where_ + "." + key; }
   const std::string& where() const { return where_; }
 
+  /// A finite number with lo <= *out < hi (e.g. a Gauss–Markov coefficient in [0, 1)).
+  void InHalfOpenRange(const char* key, double lo, double hi, double* out);
+
  private:
   /// The value at `key` (marking it as read), or nullptr when absent.
   const Json* Find(const char* key);
@@ -163,6 +166,11 @@ class ParamsWriter {
     j_[key] = sub.json();
   }
   const Json& json() const { return j_; }
+
+  /// Range checks are the reader's business; the writer writes the number.
+  void InHalfOpenRange(const char* key, double /*lo*/, double /*hi*/, const double* v) {
+    (*this)(key, v);
+  }
 
  private:
   [[noreturn]] static void NoChoiceFor(const char* key);

@@ -169,6 +169,29 @@ TEST(ParamsJsonTest, DirectCallsAndObject) {
   ExpectErrorContains([&] { r.Object("beta"); }, {"key 'beta' must be a JSON object"});
 }
 
+TEST(ParamsJsonTest, HalfOpenRangeAcceptsTheLowerBoundOnly) {
+  struct Coeff {
+    double c = 0.1;
+    template <class V>
+    void Visit(V& v) {
+      v.InHalfOpenRange("c", 0.0, 1.0, &c);
+    }
+  };
+  Coeff p;
+  ReadParams(Json{{"c", 0.0}}, "params", &p);
+  EXPECT_EQ(p.c, 0.0);
+  ReadParams(Json{{"c", 0.999}}, "params", &p);
+  EXPECT_EQ(p.c, 0.999);
+  ExpectErrorContains([&] { ReadParams(Json{{"c", 1.0}}, "params", &p); },
+                      {"params: key 'c' must be in [0", ", 1", "got 1"});
+  ExpectErrorContains([&] { ReadParams(Json{{"c", -0.5}}, "params", &p); },
+                      {"params: key 'c' must be in [0", "got -0.5"});
+  ExpectErrorContains([&] { ReadParams(Json{{"c", "x"}}, "params", &p); },
+                      {"params: key 'c' must be a number"});
+  p.c = 0.25;
+  EXPECT_EQ(WriteParams(p), (Json{{"c", 0.25}}));
+}
+
 TEST(ParamsJsonTest, WriterRoundTripsEveryField) {
   Outer p;
   p.rate_hz = 285.71428571428572;
