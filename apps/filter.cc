@@ -11,6 +11,7 @@
 #include "core/io/broad_mat.h"
 #include "core/io/csv.h"
 #include "core/io/json_io.h"
+#include "eval/filter_config.h"
 
 namespace mimu::apps {
 namespace {
@@ -41,7 +42,7 @@ void Run(const FilterOptions& opt) {
       if (!ref.contains("dip_deg") && calib.dip_deg != 0.0) ref["dip_deg"] = calib.dip_deg;
     }
   }
-  const Trajectory traj = filters::RunFilter(opt.method, log, params);
+  const Trajectory traj = filters::RunFilter(eval::FilterConfigFromJson(opt.method, params), log);
   io::WriteTrajectoryCsv(opt.out, traj);
   const VecX& rejected = *traj.extra.Find("mag_rejected");
   std::cout << opt.method << ": " << traj.size() << " samples, magnetometer rejected in "
@@ -55,7 +56,7 @@ void Register(CLI::App& app) {
       "filter", "Run an online orientation filter (gda, iecf, iecf6, dlkf, ekf, mahony) on a log");
   cmd->add_option("--method", opt->method, "filter method")
       ->required()
-      ->check(CLI::IsMember(filters::FilterMethods()));
+      ->check(CLI::IsMember(filters::FilterMethodNames(filters::FilterMethods())));
   cmd->add_option("--input", opt->input, "IMU log: imu.csv or a BROAD trial .mat")->required();
   cmd->add_option("--calibration", opt->calibration,
                   "calibration JSON applied to the raw log first");

@@ -4,6 +4,7 @@ add_library(mimu_eval
   broad_runner.cc
   tables.cc
   estimators.cc
+  filter_config.cc
   paper_tests.cc
   data_paths.cc
 )

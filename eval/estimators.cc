@@ -1,20 +1,16 @@
 #include "eval/estimators.h"
 
-#include <algorithm>
-
 #include "core/error.h"
+#include "eval/filter_config.h"
 #include "filters/filter.h"
 #include "smoother/smoother.h"
 
 namespace mimu::eval {
 namespace {
 
-/// Sample time used only to validate filter params before a log is seen, s.
-constexpr double kValidationDt_s = 0.01;
-
-std::vector<std::string> WithSmoother(const std::vector<std::string>& filters) {
+std::vector<std::string> WithSmoother(const std::vector<filters::FilterMethod>& methods) {
   std::vector<std::string> out = {kSmootherMethod};
-  out.insert(out.end(), filters.begin(), filters.end());
+  for (const std::string& name : filters::FilterMethodNames(methods)) out.push_back(name);
   return out;
 }
 
@@ -42,13 +38,12 @@ LogEstimator MakeEstimator(const std::string& method, const nlohmann::json& para
         smoother::SmootherParams::FromJson(params, "smoother params");
     return [p](const ImuLog& log) { return smoother::Smooth(log, p).trajectory; };
   }
-  const auto& filters = filters::FilterMethods();
-  if (std::find(filters.begin(), filters.end(), method) == filters.end()) {
+  if (!filters::FindFilterMethod(method)) {
     throw Error("unknown method '" + method + "' (known: " + JoinNames(EstimatorMethods()) + ")");
   }
-  const nlohmann::json p = params.is_null() ? nlohmann::json::object() : params;
-  filters::MakeFilter(method, kValidationDt_s, p);  // throws on bad keys or values
-  return [method, p](const ImuLog& log) { return filters::RunFilter(method, log, p); };
+  // Read here, eagerly: throws on bad keys or values before any log is seen.
+  const filters::FilterConfig config = FilterConfigFromJson(method, params);
+  return [config](const ImuLog& log) { return filters::RunFilter(config, log); };
 }
 
 }  // namespace mimu::eval

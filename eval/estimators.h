@@ -20,7 +20,8 @@ using LogEstimator = std::function<Trajectory(const ImuLog& calibrated_log)>;
 /// The method name of the batch smoother.
 inline constexpr char kSmootherMethod[] = "smoother";
 
-/// Every method MakeEstimator accepts: "smoother", then filters::FilterMethods() in order.
+/// Every method MakeEstimator accepts: "smoother", then the names of filters::FilterMethods()
+/// in order.
 const std::vector<std::string>& EstimatorMethods();
 /// The default set for comparisons: "smoother", then the 9-axis filters
 /// (filters::NineAxisFilterMethods()).
@@ -28,7 +29,8 @@ const std::vector<std::string>& NineAxisEstimatorMethods();
 
 /// The estimator for `method` with a params JSON object (null or {} = defaults):
 ///   "smoother"       smoother::Smooth with SmootherParams::FromJson(params);
-///   a filter name    filters::RunFilter(method, log, params) (keys per filter, filter.h).
+///   a filter name    filters::RunFilter with FilterConfigFromJson(method, params)
+///                    (eval/filter_config.h).
 /// The params are checked here, eagerly, so a typo fails before any data is processed.
 /// Throws mimu::Error on an unknown method (listing the known ones) or bad params.
 LogEstimator MakeEstimator(const std::string& method, const nlohmann::json& params = {});

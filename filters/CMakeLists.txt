@@ -8,6 +8,7 @@ add_library(mimu_filters
   iecf.cc
   mag_rejection.cc
   mahony.cc
+  orientation_filter.cc
 )
 target_include_directories(mimu_filters PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mimu_filters PUBLIC mimu_core)

@@ -4,20 +4,7 @@
 
 #include <cmath>
 
-#include "core/params_json.h"
-
 namespace mimu::filters {
-
-void GyroBiasLowpassParamsFromJson(const nlohmann::json& j, const std::string& where,
-                                   GyroBiasLowpassParams* p) {
-  io::ParamsReader r(j, where + ".bias_lowpass");
-  r("enabled", &p->enabled);
-  r.AtLeast("cutoff_hz", 0.0, &p->cutoff_hz);
-  r.AtLeast("rest_threshold_dps", 0.0, &p->rest_threshold_dps);
-  r.AtLeast("min_rest_s", 0.0, &p->min_rest_s);
-  r("initial_bias_rad_s", &p->initial_bias_rad_s);
-  r.Finish();
-}
 
 GyroBiasLowpass::GyroBiasLowpass(const GyroBiasLowpassParams& params, double dt)
     : params_(params), bias_(params.initial_bias_rad_s) {

@@ -12,32 +12,38 @@
 #define MIMU_FILTERS_BIAS_LOWPASS_H_
 
 #include <cmath>
-#include <nlohmann/json.hpp>
-#include <string>
 
 #include "core/conventions.h"
 
 namespace mimu::filters {
 
-/// JSON object "bias_lowpass": {"enabled", "cutoff_hz", "rest_threshold_dps", "min_rest_s",
-/// "initial_bias_rad_s"}. Defaults from the paper's Section 3 (f_c = 0.05 Hz, ω_min = 3°/s,
-/// t_b = 2 s).
+/// The gyro-bias low-pass of every filter's params (key "bias_lowpass" of a filter's JSON).
+/// Defaults from the paper's Section 3 (f_c = 0.05 Hz, ω_min = 3°/s, t_b = 2 s).
 struct GyroBiasLowpassParams {
-  /// Switch; when false the bias stays at initial_bias_rad_s.
+  /// Switch, default true; when false the bias stays at initial_bias_rad_s.
   bool enabled = true;
-  /// Corner frequency f_c of Eq. 11, Hz.
+  /// Corner frequency f_c of Eq. 11, Hz (>= 0), default 0.05: a time constant of ~3 s, so the
+  /// bias follows drift but not the slow motion a "steady" period may still contain.
   double cutoff_hz = 0.05;
-  /// Steady-state threshold ω_min of Eq. 12 on each bias-corrected rate component, deg/s.
+  /// Steady-state threshold ω_min of Eq. 12 on each bias-corrected rate component, deg/s
+  /// (>= 0), default 3: rates below it count as steady.
   double rest_threshold_dps = 3.0;
-  /// Minimum steady period t_b of Eq. 12 before the bias is updated, s.
+  /// Minimum steady period t_b of Eq. 12 before the bias is updated, s (>= 0), default 2: a
+  /// brief pause in a motion is not mistaken for rest.
   double min_rest_s = 2.0;
-  /// Bias at start, rad/s (sensor frame).
+  /// Bias at start, rad/s (sensor frame), default zero.
   Vec3 initial_bias_rad_s = Vec3::Zero();
-};
 
-/// Reads the "bias_lowpass" object into `p` (unknown keys are an error naming `where`).
-void GyroBiasLowpassParamsFromJson(const nlohmann::json& j, const std::string& where,
-                                   GyroBiasLowpassParams* p);
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v("enabled", &enabled);
+    v.AtLeast("cutoff_hz", 0.0, &cutoff_hz);
+    v.AtLeast("rest_threshold_dps", 0.0, &rest_threshold_dps);
+    v.AtLeast("min_rest_s", 0.0, &min_rest_s);
+    v("initial_bias_rad_s", &initial_bias_rad_s);
+  }
+};
 
 class GyroBiasLowpass {
  public:

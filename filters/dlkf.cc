@@ -4,8 +4,6 @@
 
 #include <cmath>
 
-#include "core/error.h"
-#include "core/params_json.h"
 #include "filters/filter_common.h"
 #include "filters/quat_math.h"
 
@@ -68,22 +66,6 @@ inline Quat Triad(const Vec3& g, const Vec3& h, const Quat& fallback) {
 }
 
 }  // namespace
-
-DlkfParams DlkfParamsFromJson(const nlohmann::json& j, const std::string& where) {
-  io::ParamsReader r(j, where);
-  DlkfParams p = internal::ReadPreset<DlkfParams>(&r);
-  r.AtLeast("gyr_noise_rad_s", 0.0, &p.gyr_noise_rad_s);
-  r.AtLeast("acc_noise_g", 1e-9, &p.acc_noise_g);
-  r.AtLeast("mag_noise_au", 1e-9, &p.mag_noise_au);
-  r.AtLeast("acc_markov_coeff", 0.0, &p.acc_markov_coeff);
-  r.AtLeast("mag_markov_coeff", 0.0, &p.mag_markov_coeff);
-  r.AtLeast("initial_sigma", 1e-9, &p.initial_sigma);
-  internal::ReadSharedKeysAndFinish(&r, &p);
-  if (p.acc_markov_coeff >= 1.0 || p.mag_markov_coeff >= 1.0) {
-    throw Error(where + ": Gauss–Markov coefficients must be < 1");
-  }
-  return p;
-}
 
 DlkfFilter::DlkfFilter(const DlkfParams& params, double dt) : FilterBase(params, dt) {
   q_scale_ = dt * dt * params_.gyr_noise_rad_s * params_.gyr_noise_rad_s;

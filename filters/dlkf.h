@@ -19,43 +19,40 @@
 #ifndef MIMU_FILTERS_DLKF_H_
 #define MIMU_FILTERS_DLKF_H_
 
-#include <nlohmann/json.hpp>
-#include <string>
-
 #include "filters/bias_lowpass.h"
-#include "filters/filter.h"
 #include "filters/filter_base.h"
 #include "filters/mag_rejection.h"
 
 namespace mimu::filters {
 
-/// JSON keys: "gyr_noise_rad_s", "acc_noise_g", "mag_noise_au", "acc_markov_coeff",
-/// "mag_markov_coeff", "initial_sigma", "acc_rejection_threshold", and the objects
-/// "bias_lowpass", "mag_reference", "mag_rejection". Preset "paper" = the defaults (Table 1);
-/// preset "broad" = BroadPreset().
+/// The defaults are preset "paper" (Table 1); BroadPreset() is preset "broad". JSON keys: those
+/// of Visit().
 struct DlkfParams {
-  /// Gyroscope noise standard deviation σ_g, rad/s (per sample). Table 1: 0.001.
+  /// Gyroscope noise standard deviation σ_g, rad/s per sample (>= 0), default 0.001 (Table 1).
   double gyr_noise_rad_s = 0.001;
-  /// Accelerometer measurement noise σ_a, in g. Table 1: 0.2.
+  /// Accelerometer measurement noise σ_a, g (> 0), default 0.2 (Table 1).
   double acc_noise_g = 0.2;
-  /// Magnetometer measurement noise σ_m, a.u. (units of |m_ref|). Table 1: 0.2.
+  /// Magnetometer measurement noise σ_m, a.u. = units of |m_ref| (> 0), default 0.2 (Table 1).
   double mag_noise_au = 0.2;
-  /// Gauss–Markov coefficient c_a of the external acceleration, dimensionless in [0, 1).
+  /// Gauss–Markov coefficient c_a of the external acceleration, dimensionless in [0, 1),
+  /// default 0.1: an acceleration is expected to decay within a few samples.
   double acc_markov_coeff = 0.1;
-  /// Gauss–Markov coefficient c_m of the magnetic disturbance, dimensionless in [0, 1).
+  /// Gauss–Markov coefficient c_m of the magnetic disturbance, dimensionless in [0, 1),
+  /// default 0.1.
   double mag_markov_coeff = 0.1;
-  /// Initial standard deviation of each component of ĝ (g) and ĥ (a.u.).
+  /// Initial standard deviation of each component of ĝ (g) and ĥ (a.u.) (> 0), default 0.1.
   double initial_sigma = 0.1;
-  /// Accelerometer samples with | |a|/g − 1 | above this are not used (0 = never rejected).
+  /// Accelerometer samples with | |a|/g − 1 | above this are not used, dimensionless (>= 0),
+  /// default 0 = never rejected (the paper's basic algorithm).
   double acc_rejection_threshold = 0.0;
   GyroBiasLowpassParams bias_lowpass;
   MagReferenceParams mag_reference;
   /// Off by default (the basic algorithm, as in the paper's tests B and C).
   MagRejectionParams mag_rejection;
 
-  /// Tuned on the 14 BROAD trials of ../shared/broad (coarse grid, in-sample, so optimistic):
-  /// σ_g = 0.03 rad/s, σ_a = 0.5 g, σ_m = 0.5 a.u. (time constants ≈ 17 s instead of 200 s).
-  /// Mean total RMSE 2.13° vs 3.36° for "paper".
+  /// Preset "broad": σ_g = 0.03 rad/s, σ_a = 0.5 g, σ_m = 0.5 a.u., tuned on the BROAD trials:
+  /// shorter accelerometer and magnetometer time constants than Table 1's (docs/tuning.md,
+  /// "Filters").
   static DlkfParams BroadPreset() {
     DlkfParams p;
     p.gyr_noise_rad_s = 0.03;
@@ -63,9 +60,19 @@ struct DlkfParams {
     p.mag_noise_au = 0.5;
     return p;
   }
-};
 
-DlkfParams DlkfParamsFromJson(const nlohmann::json& j, const std::string& where);
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v.AtLeast("gyr_noise_rad_s", 0.0, &gyr_noise_rad_s);
+    v.AtLeast("acc_noise_g", internal::kMinSigma, &acc_noise_g);
+    v.AtLeast("mag_noise_au", internal::kMinSigma, &mag_noise_au);
+    v.InHalfOpenRange("acc_markov_coeff", 0.0, 1.0, &acc_markov_coeff);
+    v.InHalfOpenRange("mag_markov_coeff", 0.0, 1.0, &mag_markov_coeff);
+    v.AtLeast("initial_sigma", internal::kMinSigma, &initial_sigma);
+    internal::VisitSharedParams(v, this);
+  }
+};
 
 class DlkfFilter final : public FilterBase<DlkfParams> {
  public:

@@ -4,7 +4,6 @@
 
 #include <cmath>
 
-#include "core/params_json.h"
 #include "filters/filter_common.h"
 #include "filters/quat_math.h"
 
@@ -40,20 +39,6 @@ inline Mat43 Xi(const Quat& p) {
 }
 
 }  // namespace
-
-EkfParams EkfParamsFromJson(const nlohmann::json& j, const std::string& where) {
-  io::ParamsReader r(j, where);
-  EkfParams p = internal::ReadPreset<EkfParams>(&r);
-  r.AtLeast("gyr_noise_rad_s", 0.0, &p.gyr_noise_rad_s);
-  r.AtLeast("acc_noise_g", 1e-9, &p.acc_noise_g);
-  r.AtLeast("mag_noise_au", 1e-9, &p.mag_noise_au);
-  r.AtLeast("bias_noise_rad_s2", 0.0, &p.bias_noise_rad_s2);
-  r.AtLeast("initial_quat_sigma", 1e-9, &p.initial_quat_sigma);
-  r.AtLeast("initial_bias_sigma_rad_s", 0.0, &p.initial_bias_sigma_rad_s);
-  r("initial_bias_rad_s", &p.initial_bias_rad_s);
-  internal::ReadSharedKeysAndFinish(&r, &p);
-  return p;
-}
 
 EkfFilter::EkfFilter(const EkfParams& params, double dt) : FilterBase(params, dt) {
   q_gyr_ = 0.25 * dt * dt * params_.gyr_noise_rad_s * params_.gyr_noise_rad_s;

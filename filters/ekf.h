@@ -19,37 +19,35 @@
 #define MIMU_FILTERS_EKF_H_
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
-#include <string>
 
 #include "filters/bias_lowpass.h"
-#include "filters/filter.h"
 #include "filters/filter_base.h"
 #include "filters/mag_rejection.h"
 
 namespace mimu::filters {
 
-/// JSON keys: "gyr_noise_rad_s", "acc_noise_g", "mag_noise_au", "bias_noise_rad_s2",
-/// "initial_quat_sigma", "initial_bias_sigma_rad_s", "initial_bias_rad_s",
-/// "acc_rejection_threshold", and the objects "bias_lowpass", "mag_reference", "mag_rejection".
-/// Preset "paper" = the defaults (Table 1 for the three σ; the others are not given in the paper);
-/// preset "broad" = BroadPreset().
+/// The defaults are preset "paper" (Table 1 for the three σ; the paper gives no others);
+/// BroadPreset() is preset "broad". JSON keys: those of Visit().
 struct EkfParams {
-  /// Gyroscope noise standard deviation σ_g, rad/s (per sample). Table 1: 0.001.
+  /// Gyroscope noise standard deviation σ_g, rad/s per sample (>= 0), default 0.001 (Table 1).
   double gyr_noise_rad_s = 0.001;
-  /// Accelerometer measurement noise σ_a, in g. Table 1: 0.2.
+  /// Accelerometer measurement noise σ_a, g (> 0), default 0.2 (Table 1).
   double acc_noise_g = 0.2;
-  /// Magnetometer measurement noise σ_m, a.u. (units of |m_ref|). Table 1: 0.2.
+  /// Magnetometer measurement noise σ_m, a.u. = units of |m_ref| (> 0), default 0.2 (Table 1).
   double mag_noise_au = 0.2;
-  /// Gyro-bias random walk σ_b, rad/s per √s.
+  /// Gyro-bias random-walk density σ_b, rad/s/√s (>= 0), default 1e-5: the bias variance grows
+  /// by σ_b² Δt per sample (Q above), i.e. a bias nearly constant over a log. The key's
+  /// "_rad_s2" suffix does not name the unit; it is kept so that existing params files read.
   double bias_noise_rad_s2 = 1e-5;
-  /// Initial standard deviation of each quaternion component (0.1 ≈ 11° of rotation).
+  /// Initial standard deviation of each quaternion component (> 0), default 0.1 ≈ 11° of
+  /// rotation: loose enough for the first samples to correct the initial orientation.
   double initial_quat_sigma = 0.1;
-  /// Initial standard deviation of each bias component, rad/s (0.0087 = 0.5°/s).
+  /// Initial standard deviation of each bias component, rad/s (>= 0), default 0.0087 = 0.5°/s.
   double initial_bias_sigma_rad_s = 0.5 * kDegToRad;
-  /// Initial bias, rad/s.
+  /// Initial bias, rad/s (sensor frame), default zero.
   Vec3 initial_bias_rad_s = Vec3::Zero();
-  /// Accelerometer samples with | |a|/g − 1 | above this are not used (0 = never rejected).
+  /// Accelerometer samples with | |a|/g − 1 | above this are not used, dimensionless (>= 0),
+  /// default 0 = never rejected (the paper's basic algorithm).
   double acc_rejection_threshold = 0.0;
   /// Off by default: the EKF estimates the bias itself (Fan et al. 2018 Section 3); when
   /// enabled, the low-pass runs in front of the filter.
@@ -58,9 +56,8 @@ struct EkfParams {
   /// Off by default (the basic algorithm, as in the paper's tests B and C).
   MagRejectionParams mag_rejection;
 
-  /// Tuned on the 14 BROAD trials of ../shared/broad (coarse grid, in-sample, so optimistic):
-  /// σ_g = 0.01 rad/s and magnitude rejection at 0.1 a.u. Mean total RMSE 2.39° vs 2.54° for
-  /// "paper".
+  /// Preset "broad": σ_g = 0.01 rad/s and magnitude rejection at 0.1 a.u., tuned on the BROAD
+  /// trials (docs/tuning.md, "Filters").
   static EkfParams BroadPreset() {
     EkfParams p;
     p.gyr_noise_rad_s = 0.01;
@@ -74,9 +71,20 @@ struct EkfParams {
     p.enabled = false;
     return p;
   }
-};
 
-EkfParams EkfParamsFromJson(const nlohmann::json& j, const std::string& where);
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v.AtLeast("gyr_noise_rad_s", 0.0, &gyr_noise_rad_s);
+    v.AtLeast("acc_noise_g", internal::kMinSigma, &acc_noise_g);
+    v.AtLeast("mag_noise_au", internal::kMinSigma, &mag_noise_au);
+    v.AtLeast("bias_noise_rad_s2", 0.0, &bias_noise_rad_s2);
+    v.AtLeast("initial_quat_sigma", internal::kMinSigma, &initial_quat_sigma);
+    v.AtLeast("initial_bias_sigma_rad_s", 0.0, &initial_bias_sigma_rad_s);
+    v("initial_bias_rad_s", &initial_bias_rad_s);
+    internal::VisitSharedParams(v, this);
+  }
+};
 
 class EkfFilter final : public FilterBase<EkfParams> {
  public:

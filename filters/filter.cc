@@ -2,16 +2,9 @@
 
 #include <glog/logging.h>
 
-#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
-#include "filters/dlkf.h"
-#include "filters/ekf.h"
-#include "filters/gda.h"
-#include "filters/iecf.h"
-#include "filters/mahony.h"
-#include "filters/quat_math.h"
 
 namespace mimu::filters {
 namespace {
@@ -19,88 +12,166 @@ namespace {
 /// RunFilter's initial rest detection: samples whose gyro components all stay below this rate
 /// are averaged for the initial acc/mag (same steady-state threshold as Eq. 12's ω_min).
 constexpr double kInitRestRateRadS = 3.0 * kDegToRad;
-/// Default length of RunFilter's initial averaging window, s.
-constexpr double kDefaultInitAverageS = 1.0;
+
+/// The one table of method names, in FilterMethod's order.
+struct MethodName {
+  FilterMethod method;
+  const char* name;
+};
+constexpr MethodName kMethodNames[] = {
+    {FilterMethod::kGda, "gda"},   {FilterMethod::kIecf, "iecf"}, {FilterMethod::kIecf6, "iecf6"},
+    {FilterMethod::kDlkf, "dlkf"}, {FilterMethod::kEkf, "ekf"},   {FilterMethod::kMahony, "mahony"},
+};
+
+/// The preset's params of one filter.
+template <class P>
+P PresetParams(FilterPreset preset) {
+  return preset == FilterPreset::kBroad ? P::BroadPreset() : P();
+}
+
+/// config.params as the method's Params struct P (a mismatch is a programmer error).
+template <class P>
+const P& ParamsAs(const FilterConfig& config) {
+  const P* p = std::get_if<P>(&config.params);
+  CHECK(p != nullptr) << "FilterConfig for '" << FilterMethodName(config.method)
+                      << "' holds the params of another filter (alternative "
+                      << config.params.index() << ")";
+  return *p;
+}
+
+/// The initial orientation of RunFilter without q_init: the mean acc/mag over the initial rest
+/// period (at least the first sample), at most init_average_s seconds.
+void InitializeFromRest(const ImuLog& log, double init_average_s, OrientationFilter* filter) {
+  const bool has_mag = log.has_mag();
+  Vec3 acc_sum = Vec3::Zero(), mag_sum = Vec3::Zero();
+  int count = 0;
+  for (int i = 0; i < log.size(); ++i) {
+    if (i > 0 && (log.t[i] - log.t[0] > init_average_s ||
+                  log.gyr.row(i).cwiseAbs().maxCoeff() > kInitRestRateRadS)) {
+      break;
+    }
+    acc_sum += log.acc.row(i).transpose();
+    if (has_mag) mag_sum += log.mag.row(i).transpose();
+    ++count;
+  }
+  const Vec3 acc0 = acc_sum / count;
+  const Vec3 mag0 = mag_sum / count;
+  filter->Initialize(acc0, has_mag ? &mag0 : nullptr);
+}
 
 }  // namespace
 
-const std::vector<std::string>& FilterMethods() {
-  static const std::vector<std::string> kMethods = {"gda",  "iecf", "iecf6",
-                                                    "dlkf", "ekf",  "mahony"};
-  return kMethods;
+const char* FilterMethodName(FilterMethod method) {
+  for (const MethodName& m : kMethodNames) {
+    if (m.method == method) return m.name;
+  }
+  LOG(FATAL) << "FilterMethod " << static_cast<int>(method) << " has no name";
+  return "";  // not reached
 }
 
-const std::vector<std::string>& NineAxisFilterMethods() {
-  static const std::vector<std::string> kMethods = {"gda", "iecf", "dlkf", "ekf", "mahony"};
-  return kMethods;
+std::optional<FilterMethod> FindFilterMethod(const std::string& name) {
+  for (const MethodName& m : kMethodNames) {
+    if (name == m.name) return m.method;
+  }
+  return std::nullopt;
 }
 
-Quat QuatFromAccMag(const Vec3& acc, const Vec3* mag) {
-  const double acc_norm = acc.norm();
-  if (!(acc_norm > 0.0)) return Quat::Identity();
-  const Vec3 up = acc / acc_norm;
-  if (mag != nullptr) {
-    // TRIAD, gravity dominant (Eq. 1–3): up exact, east ⊥ up from m × up (the field's horizontal
-    // part points north, so m × up points east), north = up × east. R_ES has rows east, north, up.
-    const Vec3 east_raw = mag->cross(up);
-    const double n = east_raw.norm();
-    if (n > 1e-9 * mag->norm() && n > 0.0) {
-      return QuatFromMatrix(internal::TriadRotation(east_raw / n, up));
-    }
-  }
-  // Inclination only, yaw 0: up = R^T e_z = [−sin θ, cos θ sin φ, cos θ cos φ] (Eq. 7).
-  const double roll = std::atan2(up.y(), up.z());
-  const double pitch = std::atan2(-up.x(), std::hypot(up.y(), up.z()));
-  return QuatFromEulerZyx(roll, pitch, 0.0);
-}
-
-std::unique_ptr<OrientationFilter> MakeFilter(const std::string& method, double dt,
-                                              const nlohmann::json& params) {
-  if (!(dt > 0.0) || !std::isfinite(dt)) {
-    throw Error("filter '" + method + "': sample time must be positive, got " + std::to_string(dt));
-  }
-  const std::string where = "filter '" + method + "' params";
-  if (method == "gda") {
-    return std::make_unique<GdaFilter>(GdaParamsFromJson(params, where), dt);
-  }
-  if (method == "iecf" || method == "iecf6") {
-    return std::make_unique<IecfFilter>(IecfParamsFromJson(params, where, method == "iecf6"), dt);
-  }
-  if (method == "dlkf") {
-    return std::make_unique<DlkfFilter>(DlkfParamsFromJson(params, where), dt);
-  }
-  if (method == "ekf") {
-    return std::make_unique<EkfFilter>(EkfParamsFromJson(params, where), dt);
-  }
-  if (method == "mahony") {
-    return std::make_unique<MahonyFilter>(MahonyParamsFromJson(params, where), dt);
-  }
+FilterMethod ParseFilterMethod(const std::string& name) {
+  if (const std::optional<FilterMethod> m = FindFilterMethod(name)) return *m;
   std::string known;
-  for (const auto& m : FilterMethods()) known += (known.empty() ? "" : ", ") + m;
-  throw Error("unknown filter method '" + method + "' (known: " + known + ")");
+  for (const MethodName& m : kMethodNames)
+    known += (known.empty() ? "" : ", ") + std::string(m.name);
+  throw Error("unknown filter method '" + name + "' (known: " + known + ")");
 }
 
-Trajectory RunFilter(const std::string& method, const ImuLog& log, const nlohmann::json& params,
-                     const Quat* q_init) {
+const std::vector<FilterMethod>& FilterMethods() {
+  static const std::vector<FilterMethod> kMethods = [] {
+    std::vector<FilterMethod> out;
+    for (const MethodName& m : kMethodNames) out.push_back(m.method);
+    return out;
+  }();
+  return kMethods;
+}
+
+bool IsNineAxis(FilterMethod method) { return method != FilterMethod::kIecf6; }
+
+const std::vector<FilterMethod>& NineAxisFilterMethods() {
+  static const std::vector<FilterMethod> kMethods = [] {
+    std::vector<FilterMethod> out;
+    for (FilterMethod m : FilterMethods()) {
+      if (IsNineAxis(m)) out.push_back(m);
+    }
+    return out;
+  }();
+  return kMethods;
+}
+
+std::vector<std::string> FilterMethodNames(const std::vector<FilterMethod>& methods) {
+  std::vector<std::string> names;
+  for (FilterMethod m : methods) names.emplace_back(FilterMethodName(m));
+  return names;
+}
+
+FilterConfig DefaultFilterConfig(FilterMethod method, FilterPreset preset) {
+  FilterConfig c;
+  c.method = method;
+  switch (method) {
+    case FilterMethod::kGda:
+      c.params = PresetParams<GdaParams>(preset);
+      break;
+    case FilterMethod::kIecf:
+    case FilterMethod::kIecf6: {
+      IecfParams p = PresetParams<IecfParams>(preset);
+      p.use_magnetometer = method == FilterMethod::kIecf;  // IECF6: Section 2.4.5
+      c.params = p;
+      break;
+    }
+    case FilterMethod::kDlkf:
+      c.params = PresetParams<DlkfParams>(preset);
+      break;
+    case FilterMethod::kEkf:
+      c.params = PresetParams<EkfParams>(preset);
+      break;
+    case FilterMethod::kMahony:
+      c.params = PresetParams<MahonyParams>(preset);
+      break;
+  }
+  return c;
+}
+
+std::unique_ptr<OrientationFilter> MakeFilter(const FilterConfig& config, double dt) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw Error(std::string("filter '") + FilterMethodName(config.method) +
+                "': sample time must be positive, got " + std::to_string(dt));
+  }
+  switch (config.method) {
+    case FilterMethod::kGda:
+      return std::make_unique<GdaFilter>(ParamsAs<GdaParams>(config), dt);
+    case FilterMethod::kIecf:
+    case FilterMethod::kIecf6:
+      return std::make_unique<IecfFilter>(ParamsAs<IecfParams>(config), dt);
+    case FilterMethod::kDlkf:
+      return std::make_unique<DlkfFilter>(ParamsAs<DlkfParams>(config), dt);
+    case FilterMethod::kEkf:
+      return std::make_unique<EkfFilter>(ParamsAs<EkfParams>(config), dt);
+    case FilterMethod::kMahony:
+      return std::make_unique<MahonyFilter>(ParamsAs<MahonyParams>(config), dt);
+  }
+  LOG(FATAL) << "FilterMethod " << static_cast<int>(config.method) << " has no filter";
+  return nullptr;  // not reached
+}
+
+Trajectory RunFilter(const FilterConfig& config, const ImuLog& log, const Quat* q_init) {
+  const std::string method = FilterMethodName(config.method);
   const int n = log.size();
   if (n < 2) throw Error("filter '" + method + "': log has fewer than 2 samples");
-  double init_average_s = kDefaultInitAverageS;
-  nlohmann::json filter_params = params;
-  if (params.is_object() && params.contains("init_average_s")) {
-    if (!params["init_average_s"].is_number() || params["init_average_s"].get<double>() < 0.0) {
-      throw Error("filter '" + method + "' params: key 'init_average_s' must be a number >= 0");
-    }
-    init_average_s = params["init_average_s"].get<double>();
-    filter_params.erase("init_average_s");
-  }
+  CHECK_GE(config.init_average_s, 0.0) << "filter '" << method << "'";
   const double dt = log.MeanDt();
-  std::unique_ptr<OrientationFilter> filter = MakeFilter(method, dt, filter_params);
+  std::unique_ptr<OrientationFilter> filter = MakeFilter(config, dt);
   const bool has_mag = log.has_mag();
   // A zero sample is "no field measured" and skipped by every filter; a log that is zero
   // throughout would silently run a 9-axis method as 6-axis.
-  const auto& nine = NineAxisFilterMethods();
-  if (has_mag && std::find(nine.begin(), nine.end(), method) != nine.end() &&
-      log.mag.cwiseAbs().maxCoeff() == 0.0) {
+  if (has_mag && IsNineAxis(config.method) && log.mag.cwiseAbs().maxCoeff() == 0.0) {
     throw Error("filter '" + method +
                 "': the magnetometer reads zero in every sample: give a log without a "
                 "magnetometer no mag columns, or use a 6-axis method (iecf6)");
@@ -109,21 +180,7 @@ Trajectory RunFilter(const std::string& method, const ImuLog& log, const nlohman
   if (q_init != nullptr) {
     filter->Initialize(*q_init);
   } else {
-    // Mean acc/mag over the initial rest period (at least the first sample).
-    Vec3 acc_sum = Vec3::Zero(), mag_sum = Vec3::Zero();
-    int count = 0;
-    for (int i = 0; i < n; ++i) {
-      if (i > 0 && (log.t[i] - log.t[0] > init_average_s ||
-                    log.gyr.row(i).cwiseAbs().maxCoeff() > kInitRestRateRadS)) {
-        break;
-      }
-      acc_sum += log.acc.row(i).transpose();
-      if (has_mag) mag_sum += log.mag.row(i).transpose();
-      ++count;
-    }
-    const Vec3 acc0 = acc_sum / count;
-    const Vec3 mag0 = mag_sum / count;
-    filter->Initialize(acc0, has_mag ? &mag0 : nullptr);
+    InitializeFromRest(log, config.init_average_s, filter.get());
   }
 
   Trajectory traj;

@@ -1,10 +1,6 @@
-// The common interface of mimukit's online orientation filters (Fan, Li, Liu 2018, Sensors
-// 18:76, Section 2.4 and Table 1) and the batch helper that runs one over a whole log.
-//
-// Every filter reports q_ES (sensor -> ENU earth, Hamilton, core/conventions.h). The sequence
-// convention is the toolkit's: after Update() with gyro sample k, q() is q_k, the orientation at
-// t_k after applying sample k (q_k = q_{k-1} ⊗ Exp(ω_k Δt) plus the filter's correction), so a
-// filter whose corrections are off reproduces IntegrateGyroStep() exactly.
+// mimukit's online orientation filters (Fan, Li, Liu 2018, Sensors 18:76, Section 2.4 and
+// Table 1): their names, their typed configuration, and the batch helper that runs one over a
+// whole log. The per-sample interface is OrientationFilter (orientation_filter.h).
 //
 // Methods (one file pair each):
 //   gda     Madgwick 2011 MARG gradient descent (gda.h)
@@ -14,87 +10,90 @@
 //   ekf     7-state quaternion + gyro-bias EKF (ekf.h)
 //   mahony  Mahony 2008 explicit complementary filter (mahony.h)
 // Shared parts: gyro-bias low-pass (bias_lowpass.h, Eq. 11–12), threshold magnetic rejection
-// (mag_rejection.h, Eq. 9–10), and, internal to the library, the reading of the params keys
-// every method has and the accelerometer rejection test (filter_common.h).
+// (mag_rejection.h, Eq. 9–10), and, internal to the library, the accelerometer rejection test
+// (filter_common.h).
 //
 // Parameters: each filter has a Params struct whose defaults are the paper's (Table 1; preset
-// "paper", also the default). Preset "broad" selects values tuned on the 14 BROAD trials of
-// ../shared/broad (each filter's BroadPreset() documents them and the scores). A params JSON
-// object overrides fields by name on top of the preset; unknown keys are an error so that typos
-// do not pass silently. Keys per method are documented beside each Params struct; the shared
-// sub-objects are "bias_lowpass", "mag_reference" and "mag_rejection".
+// kPaper) and a BroadPreset() tuned on the BROAD trials (preset kBroad, docs/tuning.md). Each
+// Params struct has one field list, Visit(), that names its JSON keys and ranges; reading JSON
+// into a FilterConfig (and the "preset" and "init_average_s" keys) is done at the edge, by
+// eval::FilterConfigFromJson (eval/filter_config.h).
 #ifndef MIMU_FILTERS_FILTER_H_
 #define MIMU_FILTERS_FILTER_H_
 
 #include <memory>
-#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "core/conventions.h"
 #include "core/types.h"
+#include "filters/dlkf.h"
+#include "filters/ekf.h"
+#include "filters/gda.h"
+#include "filters/iecf.h"
+#include "filters/mahony.h"
+#include "filters/orientation_filter.h"
 
 namespace mimu::filters {
 
-/// Per-sample outputs besides the orientation: what the filter did with this sample.
-struct FilterDiagnostics {
-  /// The magnetometer sample was given but not used (threshold rejection or dwell time).
-  bool mag_rejected = false;
-  /// The accelerometer sample was given but not used (or de-weighted) as an inclination
-  /// reference because it deviated from gravity.
-  bool acc_rejected = false;
-  /// Current gyroscope bias estimate, rad/s, sensor frame (subtracted from the raw rate).
-  Vec3 gyr_bias = Vec3::Zero();
-};
+/// The online filters, in the toolkit's fixed order.
+enum class FilterMethod { kGda, kIecf, kIecf6, kDlkf, kEkf, kMahony };
 
-/// One online orientation filter. Not thread-safe; one instance per sensor stream.
-class OrientationFilter {
- public:
-  virtual ~OrientationFilter() = default;
-  /// Initialises the orientation from one accelerometer (m/s²) and optionally magnetometer
-  /// sample (TRIAD with gravity dominant; heading 0 when mag is nullptr).
-  virtual void Initialize(const Vec3& acc, const Vec3* mag) = 0;
-  /// Initialises the orientation to a given q_ES.
-  virtual void Initialize(const Quat& q_es) = 0;
-  /// Processes sample k: gyr rad/s, acc m/s², mag in the log's units (µT or a.u.) or nullptr
-  /// when there is none; moves q from q_{k−1} to q_k. Initialize() sets the orientation of the
-  /// sample it is called at, so the first Update() after it is for the next sample. If not yet
-  /// initialised, this call only initialises from acc/mag (q_k = TRIAD of this sample). A zero
-  /// acc (or mag) vector means "no sample": that correction is skipped, so
-  /// Update(ω, 0, nullptr) is pure gyro integration.
-  virtual void Update(const Vec3& gyr, const Vec3& acc, const Vec3* mag) = 0;
-  /// Current orientation q_ES (unit).
-  virtual Quat q() const = 0;
-  virtual const FilterDiagnostics& diagnostics() const = 0;
-};
+/// The method's name: "gda", "iecf", "iecf6", "dlkf", "ekf" or "mahony".
+const char* FilterMethodName(FilterMethod method);
+/// The method of a name, or nullopt for an unknown name.
+std::optional<FilterMethod> FindFilterMethod(const std::string& name);
+/// The method of a name; throws mimu::Error on an unknown name, listing the known ones.
+FilterMethod ParseFilterMethod(const std::string& name);
 
-/// The method names MakeFilter accepts, in a fixed order.
-const std::vector<std::string>& FilterMethods();
+/// Every method, in the fixed order above.
+const std::vector<FilterMethod>& FilterMethods();
 /// The 9-axis methods (those using the magnetometer): gda, iecf, dlkf, ekf, mahony.
-const std::vector<std::string>& NineAxisFilterMethods();
+const std::vector<FilterMethod>& NineAxisFilterMethods();
+/// True for the methods of NineAxisFilterMethods().
+bool IsNineAxis(FilterMethod method);
+/// The names of `methods`, in their order (e.g. for a command line's list of choices).
+std::vector<std::string> FilterMethodNames(const std::vector<FilterMethod>& methods);
 
-/// method in {gda, iecf, iecf6, dlkf, ekf, mahony}; params JSON overrides the Params defaults
-/// (a key "preset" selects a named set of defaults first, see each filter's header); dt is the
-/// sample time (s). Throws mimu::Error on an unknown method, an unknown key or a wrongly typed
-/// or out-of-range value.
-std::unique_ptr<OrientationFilter> MakeFilter(const std::string& method, double dt,
-                                              const nlohmann::json& params = {});
+/// The named default sets of every filter's params: kPaper = the Params defaults (the paper's
+/// Table 1), kBroad = Params::BroadPreset().
+enum class FilterPreset { kPaper, kBroad };
+
+/// One Params struct per filter; iecf and iecf6 share IecfParams.
+using FilterParams = std::variant<GdaParams, IecfParams, DlkfParams, EkfParams, MahonyParams>;
+
+/// Everything RunFilter needs besides the log: the method, its params (the alternative of
+/// `params` must be the method's Params struct; a mismatch is a programmer error) and the
+/// initial averaging window.
+struct FilterConfig {
+  /// Default kMahony, the smoother's initialiser.
+  FilterMethod method = FilterMethod::kMahony;
+  FilterParams params = MahonyParams();
+  /// Length of RunFilter's initial averaging of acc/mag, s (>= 0), default 1: the static start
+  /// of a log, averaged against noise; 0 = first sample only.
+  double init_average_s = 1.0;
+};
+
+/// The config of `method` with the preset's params (iecf6: IecfParams with
+/// use_magnetometer = false) and the default init_average_s.
+FilterConfig DefaultFilterConfig(FilterMethod method, FilterPreset preset = FilterPreset::kPaper);
+
+/// The filter of `config` with sample time dt (s). Throws mimu::Error when dt is not positive
+/// and finite.
+std::unique_ptr<OrientationFilter> MakeFilter(const FilterConfig& config, double dt);
 
 /// Runs a filter over a whole log and returns a Trajectory on the log's timestamps with
 /// gyr_bias and extra columns mag_rejected and acc_rejected (0/1).
 ///
 /// Initialisation: from q_init when given; otherwise from the mean accelerometer and
 /// magnetometer readings over the initial rest period (samples whose gyro rate stays below
-/// 3°/s, at most params["init_average_s"] seconds, default 1 s, 0 = first sample only). The
-/// initial orientation is q_0 (output row 0); Update() runs from sample 1 on. dt is the log's
-/// mean sample interval. Throws mimu::Error on a log of fewer than 2 samples or bad params.
-Trajectory RunFilter(const std::string& method, const ImuLog& log,
-                     const nlohmann::json& params = {}, const Quat* q_init = nullptr);
-
-/// Orientation from one gravity and one magnetic vector (sensor frame, any scale), TRIAD with
-/// gravity dominant (Eq. 1–4): inclination from acc alone, heading from the horizontal part of
-/// mag (yaw 0 when mag is nullptr or parallel to acc). Returns q_ES.
-Quat QuatFromAccMag(const Vec3& acc, const Vec3* mag);
+/// 3°/s, at most config.init_average_s seconds). The initial orientation is q_0 (output row 0);
+/// Update() runs from sample 1 on. dt is the log's mean sample interval. Throws mimu::Error on
+/// a log of fewer than 2 samples, or a 9-axis method on a log whose magnetometer reads zero
+/// throughout.
+Trajectory RunFilter(const FilterConfig& config, const ImuLog& log, const Quat* q_init = nullptr);
 
 }  // namespace mimu::filters
 

@@ -6,10 +6,28 @@
 #include <glog/logging.h>
 
 #include "filters/bias_lowpass.h"
-#include "filters/filter.h"
 #include "filters/mag_rejection.h"
+#include "filters/orientation_filter.h"
 
 namespace mimu::filters {
+namespace internal {
+
+/// Smallest accepted measurement or initial standard deviation in a Kalman filter's params
+/// (they are squared and inverted), in the σ's own unit.
+inline constexpr double kMinSigma = 1e-9;
+
+/// The part of every filter's Params field list (Visit(), core/params_json.h) that they share,
+/// visited after the method's own keys: "acc_rejection_threshold" (>= 0) and the sub-objects
+/// "bias_lowpass", "mag_reference" and "mag_rejection". P has the four members of those names.
+template <class V, class P>
+void VisitSharedParams(V& v, P* p) {
+  v.AtLeast("acc_rejection_threshold", 0.0, &p->acc_rejection_threshold);
+  v.Section("bias_lowpass", &p->bias_lowpass);
+  v.Section("mag_reference", &p->mag_reference);
+  v.Section("mag_rejection", &p->mag_rejection);
+}
+
+}  // namespace internal
 
 /// P is the filter's Params struct, with the members bias_lowpass, mag_reference and
 /// mag_rejection: the gyro-bias low-pass (Fan et al. 2018, Sec. 2.4), the magnetic reference

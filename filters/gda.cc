@@ -4,7 +4,6 @@
 
 #include <cmath>
 
-#include "core/params_json.h"
 #include "filters/filter_common.h"
 #include "filters/quat_math.h"
 
@@ -51,14 +50,6 @@ inline void AddFieldGradient(const Quat& q, const Vec3& m, Eigen::Vector4d* grad
 }
 
 }  // namespace
-
-GdaParams GdaParamsFromJson(const nlohmann::json& j, const std::string& where) {
-  io::ParamsReader r(j, where);
-  GdaParams p = internal::ReadPreset<GdaParams>(&r);
-  r.AtLeast("beta", 0.0, &p.beta);
-  internal::ReadSharedKeysAndFinish(&r, &p);
-  return p;
-}
 
 GdaFilter::GdaFilter(const GdaParams& params, double dt) : FilterBase(params, dt) {}
 

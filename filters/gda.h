@@ -21,41 +21,43 @@
 #define MIMU_FILTERS_GDA_H_
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
-#include <string>
 
 #include "filters/bias_lowpass.h"
-#include "filters/filter.h"
 #include "filters/filter_base.h"
 #include "filters/mag_rejection.h"
 
 namespace mimu::filters {
 
-/// JSON keys: "beta", "acc_rejection_threshold", and the objects "bias_lowpass",
-/// "mag_reference", "mag_rejection". Preset "paper" = the defaults (Table 1); preset "broad" =
-/// BroadPreset().
+/// The defaults are preset "paper" (Table 1); BroadPreset() is preset "broad". JSON keys: those
+/// of Visit().
 struct GdaParams {
-  /// Gradient step β, rad/s (Madgwick 2011 Eq. 50: the magnitude of the gyro measurement error
-  /// it can correct). Table 1: 0.1.
+  /// Gradient step β, rad/s (>= 0), default 0.1 (Table 1): Madgwick 2011 Eq. 50, the magnitude
+  /// of the gyro measurement error it can correct.
   double beta = 0.1;
-  /// Accelerometer samples with | |a|/g − 1 | above this are not used (0 = never rejected).
+  /// Accelerometer samples with | |a|/g − 1 | above this are not used, dimensionless (>= 0),
+  /// default 0 = never rejected (the paper's basic algorithm).
   double acc_rejection_threshold = 0.0;
   GyroBiasLowpassParams bias_lowpass;
   MagReferenceParams mag_reference;
   /// Off by default (the basic algorithm, as in the paper's tests B and C).
   MagRejectionParams mag_rejection;
 
-  /// Tuned on the 14 BROAD trials of ../shared/broad (coarse grid, in-sample, so optimistic):
-  /// β = 0.03 and magnitude rejection at 0.05 a.u. Mean total RMSE 2.61° vs 3.79° for "paper".
+  /// Preset "broad": β = 0.03 and magnitude rejection at 0.05 a.u., tuned on the BROAD trials
+  /// for their fast motion and magnetic disturbances (docs/tuning.md, "Filters").
   static GdaParams BroadPreset() {
     GdaParams p;
     p.beta = 0.03;
     p.mag_rejection.enabled = true;
     return p;
   }
-};
 
-GdaParams GdaParamsFromJson(const nlohmann::json& j, const std::string& where);
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v.AtLeast("beta", 0.0, &beta);
+    internal::VisitSharedParams(v, this);
+  }
+};
 
 class GdaFilter final : public FilterBase<GdaParams> {
  public:

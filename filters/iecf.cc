@@ -5,24 +5,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/params_json.h"
 #include "filters/filter_common.h"
 #include "filters/quat_math.h"
 
 namespace mimu::filters {
-
-IecfParams IecfParamsFromJson(const nlohmann::json& j, const std::string& where, bool six_axis) {
-  io::ParamsReader r(j, where);
-  IecfParams p = internal::ReadPreset<IecfParams>(&r);
-  p.use_magnetometer = !six_axis;
-  r.AtLeast("gain", 0.0, &p.gain);
-  r.AtLeast("initial_gain", 0.0, &p.initial_gain);
-  r.AtLeast("initialisation_period_s", 0.0, &p.initialisation_period_s);
-  r("use_magnetometer", &p.use_magnetometer);
-  r("east_from_estimated_gravity", &p.east_from_estimated_gravity);
-  internal::ReadSharedKeysAndFinish(&r, &p);
-  return p;
-}
 
 IecfFilter::IecfFilter(const IecfParams& params, double dt) : FilterBase(params, dt) {
   ramp_step_ = params_.initialisation_period_s > 0.0

@@ -23,43 +23,41 @@
 #ifndef MIMU_FILTERS_IECF_H_
 #define MIMU_FILTERS_IECF_H_
 
-#include <nlohmann/json.hpp>
-#include <string>
-
 #include "filters/bias_lowpass.h"
-#include "filters/filter.h"
 #include "filters/filter_base.h"
 #include "filters/mag_rejection.h"
 
 namespace mimu::filters {
 
-/// JSON keys: "gain", "initial_gain", "initialisation_period_s", "use_magnetometer",
-/// "east_from_estimated_gravity", "acc_rejection_threshold", and the objects "bias_lowpass",
-/// "mag_reference", "mag_rejection". Preset "paper" = the defaults (Table 1: K = 0.5, fast
-/// initialisation, magnetic rejection by magnitude range 0.05 a.u.); preset "broad" =
-/// BroadPreset().
+/// The defaults are preset "paper" (Table 1: K = 0.5, fast initialisation, magnetic rejection
+/// by magnitude range 0.05 a.u.) for method iecf; method iecf6 is the same with
+/// use_magnetometer = false. BroadPreset() is preset "broad". JSON keys: those of Visit().
 struct IecfParams {
-  /// Algorithm gain K of Eq. 15, rad/s per unit vector error. Table 1: 0.5.
+  /// Algorithm gain K of Eq. 15, rad/s per unit vector error (>= 0), default 0.5 (Table 1).
   double gain = 0.5;
-  /// Gain at start for fast initialisation (x-io Fusion's INITIAL_GAIN), rad/s per unit error.
+  /// Gain at start for fast initialisation, rad/s per unit error (>= 0), default 10 (x-io
+  /// Fusion's INITIAL_GAIN): converges from a poor TRIAD start within the ramp.
   double initial_gain = 10.0;
-  /// Time over which the gain ramps linearly from initial_gain down to gain, s (Fusion: 3 s).
-  /// The ramp runs after Initialize(acc, mag); Initialize(q) starts at `gain` directly.
+  /// Time over which the gain ramps linearly from initial_gain down to gain, s (>= 0), default
+  /// 3 (Fusion). The ramp runs after Initialize(acc, mag); Initialize(q) starts at `gain`.
   double initialisation_period_s = 3.0;
-  /// false = IECF6 (Section 2.4.5): the magnetometer is ignored after initialisation.
+  /// Default true; false = IECF6 (Section 2.4.5): the magnetometer is ignored after
+  /// initialisation, so no magnetic disturbance can reach the heading.
   bool use_magnetometer = true;
-  /// Virtual east from the estimated up direction instead of the measured acceleration.
+  /// Virtual east from the estimated up direction instead of the measured acceleration, default
+  /// false (the paper's IECF); true keeps heading decoupled under external acceleration.
   bool east_from_estimated_gravity = false;
-  /// Accelerometer samples with | |a|/g − 1 | above this are not used (0 = never rejected).
+  /// Accelerometer samples with | |a|/g − 1 | above this are not used, dimensionless (>= 0),
+  /// default 0 = never rejected (the paper's basic algorithm).
   double acc_rejection_threshold = 0.0;
   GyroBiasLowpassParams bias_lowpass;
   MagReferenceParams mag_reference;
   /// On by default: the IECF's magnetic distortion rejection (Section 2.4.4, item 4).
   MagRejectionParams mag_rejection = DefaultMagRejection();
 
-  /// Tuned on the 14 BROAD trials of ../shared/broad (coarse grid, in-sample, so optimistic):
-  /// K = 0.05, rejection threshold 0.1 a.u. with a 0.3 s dwell. Mean total RMSE 2.83° vs 6.31°
-  /// for "paper" (K = 0.5 lets BROAD's up to 9 g translational accelerations into the attitude).
+  /// Preset "broad": K = 0.05, rejection threshold 0.1 a.u. with a 0.3 s dwell, tuned on the
+  /// BROAD trials, whose strong translational accelerations a large K lets into the attitude
+  /// (docs/tuning.md, "Filters").
   static IecfParams BroadPreset() {
     IecfParams p;
     p.gain = 0.05;
@@ -73,10 +71,18 @@ struct IecfParams {
     p.enabled = true;
     return p;
   }
-};
 
-/// Parses params; `six_axis` selects the IECF6 default use_magnetometer = false.
-IecfParams IecfParamsFromJson(const nlohmann::json& j, const std::string& where, bool six_axis);
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v.AtLeast("gain", 0.0, &gain);
+    v.AtLeast("initial_gain", 0.0, &initial_gain);
+    v.AtLeast("initialisation_period_s", 0.0, &initialisation_period_s);
+    v("use_magnetometer", &use_magnetometer);
+    v("east_from_estimated_gravity", &east_from_estimated_gravity);
+    internal::VisitSharedParams(v, this);
+  }
+};
 
 class IecfFilter final : public FilterBase<IecfParams> {
  public:

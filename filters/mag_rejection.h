@@ -19,44 +19,57 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <nlohmann/json.hpp>
-#include <string>
+#include <optional>
 
 #include "core/conventions.h"
 
 namespace mimu::filters {
 
-/// JSON object "mag_reference": {"field_magnitude", "dip_deg", "estimation_time_s"}.
+/// The undisturbed reference field (key "mag_reference" of a filter's JSON).
 struct MagReferenceParams {
-  /// Reference field magnitude in the log's magnetometer units (µT, or 1 for normalised logs);
-  /// 0 = estimate from the first estimation_time_s seconds.
+  /// Reference field magnitude in the log's magnetometer units (µT, or 1 for normalised logs),
+  /// >= 0, default 0 = estimate from the first estimation_time_s seconds.
   double field_magnitude = 0.0;
   /// Reference dip angle, deg, positive when the field points below the horizon (northern
-  /// hemisphere); NaN (JSON: absent or null) = estimate from the first estimation_time_s.
-  double dip_deg = std::numeric_limits<double>::quiet_NaN();
-  /// Length of the initial period over which unknown reference values are averaged, s.
+  /// hemisphere); default unset (JSON null) = estimate from the first estimation_time_s.
+  std::optional<double> dip_deg;
+  /// Length of the initial period over which unknown reference values are averaged, s (>= 0),
+  /// default 1: the clean static start every test of the paper has.
   double estimation_time_s = 1.0;
+
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v.AtLeast("field_magnitude", 0.0, &field_magnitude);
+    v("dip_deg", &dip_deg);
+    v.AtLeast("estimation_time_s", 0.0, &estimation_time_s);
+  }
 };
 
-/// JSON object "mag_rejection": {"enabled", "magnitude_threshold", "dip_threshold_deg",
-/// "dwell_s"}. Defaults: threshold 0.05 a.u. (the paper's test E), no dip test, no dwell (the
-/// paper's plain threshold method); `enabled` defaults per filter (see each filter's Params).
+/// Threshold rejection (key "mag_rejection" of a filter's JSON). Defaults: threshold 0.05 a.u.
+/// (the paper's test E), no dip test, no dwell (the paper's plain threshold method); `enabled`
+/// defaults per filter (see each filter's Params).
 struct MagRejectionParams {
-  /// Switch for the whole rejection.
+  /// Switch for the whole rejection, default false.
   bool enabled = false;
-  /// Maximum | |m| / |m_ref| − 1 |, a.u. (Eq. 9–10 magnitude threshold); <= 0 disables it.
+  /// Maximum | |m| / |m_ref| − 1 |, a.u. (Eq. 9–10 magnitude threshold), default 0.05;
+  /// <= 0 disables it.
   double magnitude_threshold = 0.05;
-  /// Maximum |dip − dip_ref|, deg; <= 0 disables the dip test.
+  /// Maximum |dip − dip_ref|, deg, default 0; <= 0 disables the dip test.
   double dip_threshold_deg = 0.0;
   /// Time the field must have been valid before samples are trusted again after a rejection, s
-  /// (the paper's Discussion 5.1 proposes it; 0 = the plain threshold method).
+  /// (>= 0), default 0 = the plain threshold method (the paper's Discussion 5.1 proposes it).
   double dwell_s = 0.0;
-};
 
-void MagReferenceParamsFromJson(const nlohmann::json& j, const std::string& where,
-                                MagReferenceParams* p);
-void MagRejectionParamsFromJson(const nlohmann::json& j, const std::string& where,
-                                MagRejectionParams* p);
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v("enabled", &enabled);
+    v("magnitude_threshold", &magnitude_threshold);
+    v("dip_threshold_deg", &dip_threshold_deg);
+    v.AtLeast("dwell_s", 0.0, &dwell_s);
+  }
+};
 
 /// Dip angle (rad) of a field vector given the up direction in the same frame (Eq. 17): the angle
 /// of the field below the horizontal plane.

@@ -4,22 +4,10 @@
 
 #include <cmath>
 
-#include "core/params_json.h"
 #include "filters/filter_common.h"
 #include "filters/quat_math.h"
 
 namespace mimu::filters {
-
-MahonyParams MahonyParamsFromJson(const nlohmann::json& j, const std::string& where) {
-  io::ParamsReader r(j, where);
-  MahonyParams p = internal::ReadPreset<MahonyParams>(&r);
-  r.AtLeast("kp", 0.0, &p.kp);
-  r.AtLeast("ki", 0.0, &p.ki);
-  r.AtLeast("acc_weight", 0.0, &p.acc_weight);
-  r.AtLeast("mag_weight", 0.0, &p.mag_weight);
-  internal::ReadSharedKeysAndFinish(&r, &p);
-  return p;
-}
 
 MahonyFilter::MahonyFilter(const MahonyParams& params, double dt) : FilterBase(params, dt) {}
 

@@ -13,50 +13,53 @@
 #ifndef MIMU_FILTERS_MAHONY_H_
 #define MIMU_FILTERS_MAHONY_H_
 
-#include <nlohmann/json.hpp>
-#include <string>
-
 #include "filters/bias_lowpass.h"
-#include "filters/filter.h"
 #include "filters/filter_base.h"
 #include "filters/mag_rejection.h"
 
 namespace mimu::filters {
 
-/// JSON keys: "kp", "ki", "acc_weight", "mag_weight", "acc_rejection_threshold", and the objects
-/// "bias_lowpass", "mag_reference", "mag_rejection". Preset "paper" = the defaults (Mahony is not
-/// in the paper's Table 1; k_P is that of Mahony et al. 2008's experiments); preset "broad" =
-/// BroadPreset().
+/// The defaults are preset "paper" (Mahony is not in the paper's Table 1; k_P is that of Mahony
+/// et al. 2008's experiments); BroadPreset() is preset "broad". JSON keys: those of Visit().
 struct MahonyParams {
-  /// Proportional gain k_P, rad/s per unit vector error.
+  /// Proportional gain k_P, rad/s per unit vector error (>= 0), default 1 (Mahony et al. 2008).
   double kp = 1.0;
-  /// Integral gain k_I, rad/s² per unit vector error (0 = no integral bias estimate: the bias
-  /// low-pass estimates the bias as for the paper's filters; Mahony et al. 2008 used 0.3).
+  /// Integral gain k_I, rad/s² per unit vector error (>= 0), default 0 = no integral bias
+  /// estimate: the bias low-pass estimates the bias as for the paper's filters (Mahony et al.
+  /// 2008 used 0.3).
   double ki = 0.0;
-  /// Weight k_1 of the accelerometer error (dimensionless).
+  /// Weight k_1 of the accelerometer error, dimensionless (>= 0), default 1.
   double acc_weight = 1.0;
-  /// Weight k_2 of the magnetometer error (dimensionless).
+  /// Weight k_2 of the magnetometer error, dimensionless (>= 0), default 1.
   double mag_weight = 1.0;
-  /// Accelerometer samples with | |a|/g − 1 | above this are not used (0 = never rejected).
+  /// Accelerometer samples with | |a|/g − 1 | above this are not used, dimensionless (>= 0),
+  /// default 0 = never rejected (the basic algorithm).
   double acc_rejection_threshold = 0.0;
   GyroBiasLowpassParams bias_lowpass;
   MagReferenceParams mag_reference;
   /// Off by default: the basic algorithm.
   MagRejectionParams mag_rejection;
 
-  /// Tuned on the 14 BROAD trials of ../shared/broad (coarse grid, in-sample, so optimistic):
-  /// k_P = 0.1, k_I = 0, magnitude rejection at 0.05 a.u. Mean total RMSE 4.08° vs 7.13° for
-  /// "paper". (k_I = 0.01 or more lets magnetic disturbances into the bias: > 10°.)
+  /// Preset "broad": k_P = 0.1, k_I = 0, magnitude rejection at 0.05 a.u., tuned on the BROAD
+  /// trials; a non-zero k_I lets magnetic disturbances into the bias (docs/tuning.md,
+  /// "Filters").
   static MahonyParams BroadPreset() {
     MahonyParams p;
     p.kp = 0.1;
     p.mag_rejection.enabled = true;
     return p;
   }
-};
 
-/// Parses params (with "preset" handled by the caller). `where` names the object in errors.
-MahonyParams MahonyParamsFromJson(const nlohmann::json& j, const std::string& where);
+  /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
+  template <class V>
+  void Visit(V& v) {
+    v.AtLeast("kp", 0.0, &kp);
+    v.AtLeast("ki", 0.0, &ki);
+    v.AtLeast("acc_weight", 0.0, &acc_weight);
+    v.AtLeast("mag_weight", 0.0, &mag_weight);
+    internal::VisitSharedParams(v, this);
+  }
+};
 
 class MahonyFilter final : public FilterBase<MahonyParams> {
  public:

@@ -143,7 +143,8 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   ImuLog init_log = log;
   if (!use_mag) init_log.mag.resize(0, 3);
   if (use_mag) init_log.mag.rowwise() -= hard_iron_start.transpose();
-  const Trajectory init = filters::RunFilter(p.init_filter, init_log);
+  const Trajectory init = filters::RunFilter(
+      filters::DefaultFilterConfig(filters::ParseFilterMethod(p.init_filter)), init_log);
   State st;
   for (int a = 0; a < 3; ++a) st.hard_iron[a] = hard_iron_start[a];
   st.q.resize(4 * nk);

@@ -8,78 +8,63 @@
 // The directory is $MIMU_BROAD_DIR, else the compile-time MIMU_DEFAULT_BROAD_DIR. --params is
 // a JSON object applied to every method (e.g. '{"preset":"paper"}'), or an object keyed by
 // method name ('{"iecf": {...}, "ekf": {...}}').
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
 #include "core/io/broad_mat.h"
 #include "eval/broad_runner.h"
+#include "eval/filter_config.h"
 #include "eval/metrics.h"
 #include "eval/tables.h"
 #include "filters/filter.h"
 
 namespace {
 
-std::vector<std::string> Split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
+struct Options {
+  std::vector<std::string> methods =
+      mimu::filters::FilterMethodNames(mimu::filters::NineAxisFilterMethods());
+  std::string params = "{}";
+  std::string trial_filter;
+  std::string json_out;
+};
 
+/// The params of `method`: all[method] when `all` is keyed by method name (then a method
+/// without a key gets {}), else `all` itself.
 nlohmann::json ParamsFor(const nlohmann::json& all, const std::string& method) {
   if (all.is_object() && all.contains(method) && all[method].is_object()) return all[method];
   bool keyed = false;
-  for (const auto& m : mimu::filters::FilterMethods()) keyed = keyed || all.contains(m);
+  for (const auto& m : mimu::filters::FilterMethodNames(mimu::filters::FilterMethods())) {
+    keyed = keyed || all.contains(m);
+  }
   return keyed ? nlohmann::json::object() : all;
 }
 
-int Run(int argc, char** argv) {
-  std::vector<std::string> methods = mimu::filters::NineAxisFilterMethods();
-  nlohmann::json params = nlohmann::json::object();
-  std::string json_out;
-  std::string trial_filter;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--methods" && i + 1 < argc) {
-      methods = Split(argv[++i]);
-    } else if (arg == "--params" && i + 1 < argc) {
-      params = nlohmann::json::parse(argv[++i]);
-    } else if (arg == "--trials" && i + 1 < argc) {
-      trial_filter = argv[++i];
-    } else if (arg == "--json" && i + 1 < argc) {
-      json_out = argv[++i];
-    } else {
-      std::cerr << "usage: broad_filters [--methods a,b] [--params JSON] [--trials SUBSTRING] "
-                   "[--json OUT]\n";
-      return 2;
-    }
-  }
+int Run(const Options& opt) {
+  const nlohmann::json params = nlohmann::json::parse(opt.params);
   const char* env = std::getenv("MIMU_BROAD_DIR");
   const std::string dir = env && *env ? env : MIMU_DEFAULT_BROAD_DIR;
 
   std::vector<mimu::io::BroadTrial> trials;
   for (const std::string& path : mimu::eval::ListBroadTrials(dir)) {
-    if (!trial_filter.empty() && path.find(trial_filter) == std::string::npos) continue;
+    if (!opt.trial_filter.empty() && path.find(opt.trial_filter) == std::string::npos) continue;
     trials.push_back(mimu::io::ReadBroadMat(path));
   }
   std::vector<mimu::eval::BroadRunResult> runs;
-  for (const std::string& method : methods) {
+  for (const std::string& method : opt.methods) {
     mimu::eval::BroadRunResult run;
     run.method = method;
-    const nlohmann::json p = ParamsFor(params, method);
+    const mimu::filters::FilterConfig config =
+        mimu::eval::FilterConfigFromJson(method, ParamsFor(params, method));
     std::vector<mimu::eval::OrientationMetrics> all;
     for (const auto& trial : trials) {
       const auto t0 = std::chrono::steady_clock::now();
-      const mimu::Trajectory est = mimu::filters::RunFilter(method, trial.imu, p);
+      const mimu::Trajectory est = mimu::filters::RunFilter(config, trial.imu);
       const auto t1 = std::chrono::steady_clock::now();
       mimu::eval::BroadTrialResult r;
       r.name = trial.name;
@@ -96,10 +81,10 @@ int Run(int argc, char** argv) {
   std::cout << "BROAD (" << trials.size() << " trials in " << dir
             << "), RMSE in deg over movement == 1, params " << params.dump() << "\n";
   std::cout << mimu::eval::FormatBroadComparison(runs);
-  if (!json_out.empty()) {
+  if (!opt.json_out.empty()) {
     nlohmann::json j = nlohmann::json::array();
     for (const auto& run : runs) j.push_back(mimu::eval::ToJson(run));
-    std::ofstream(json_out) << j.dump(2) << "\n";
+    std::ofstream(opt.json_out) << j.dump(2) << "\n";
   }
   return 0;
 }
@@ -107,8 +92,16 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  Options opt;
+  CLI::App app{"Scores the 9-axis filters on every BROAD trial (RMSE in deg over movement)"};
+  app.add_option("--methods", opt.methods, "comma-separated filter methods")->delimiter(',');
+  app.add_option("--params", opt.params,
+                 "params JSON for every method, or an object keyed by method name");
+  app.add_option("--trials", opt.trial_filter, "only the trials whose path contains this");
+  app.add_option("--json", opt.json_out, "also write every figure to this JSON file");
+  CLI11_PARSE(app, argc, argv);
   try {
-    return Run(argc, argv);
+    return Run(opt);
   } catch (const std::exception& e) {
     std::cerr << "broad_filters: error: " << e.what() << "\n";
     return 1;

@@ -41,9 +41,10 @@ const Stream& TestStream() {
   return s;
 }
 
-void BM_FilterUpdate(benchmark::State& state, const std::string& method) {
+void BM_FilterUpdate(benchmark::State& state, mimu::filters::FilterMethod method) {
   const Stream& s = TestStream();
-  auto filter = mimu::filters::MakeFilter(method, 1.0 / kRateHz);
+  auto filter =
+      mimu::filters::MakeFilter(mimu::filters::DefaultFilterConfig(method), 1.0 / kRateHz);
   filter->Initialize(s.acc[0], &s.mag[0]);
   int k = 0;
   for (auto _ : state) {
@@ -55,7 +56,7 @@ void BM_FilterUpdate(benchmark::State& state, const std::string& method) {
   state.SetItemsProcessed(state.iterations());
 }
 
-void BM_RunFilter(benchmark::State& state, const std::string& method) {
+void BM_RunFilter(benchmark::State& state, mimu::filters::FilterMethod method) {
   const Stream& s = TestStream();
   mimu::ImuLog log;
   const int n = 20000;
@@ -69,18 +70,22 @@ void BM_RunFilter(benchmark::State& state, const std::string& method) {
     log.acc.row(i) = s.acc[i].transpose();
     log.mag.row(i) = s.mag[i].transpose();
   }
+  const mimu::filters::FilterConfig config = mimu::filters::DefaultFilterConfig(method);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(mimu::filters::RunFilter(method, log));
+    benchmark::DoNotOptimize(mimu::filters::RunFilter(config, log));
   }
   state.SetItemsProcessed(state.iterations() * n);
 }
 
 const int kRegistered = [] {
-  for (const std::string& m : mimu::filters::FilterMethods()) {
-    benchmark::RegisterBenchmark(("Update/" + m).c_str(), BM_FilterUpdate, m);
+  using mimu::filters::FilterMethodName;
+  for (const mimu::filters::FilterMethod m : mimu::filters::FilterMethods()) {
+    benchmark::RegisterBenchmark((std::string("Update/") + FilterMethodName(m)).c_str(),
+                                 BM_FilterUpdate, m);
   }
-  for (const std::string& m : mimu::filters::FilterMethods()) {
-    benchmark::RegisterBenchmark(("RunFilter/" + m).c_str(), BM_RunFilter, m)
+  for (const mimu::filters::FilterMethod m : mimu::filters::FilterMethods()) {
+    benchmark::RegisterBenchmark((std::string("RunFilter/") + FilterMethodName(m)).c_str(),
+                                 BM_RunFilter, m)
         ->Unit(benchmark::kMillisecond);
   }
   return 0;

@@ -3,6 +3,7 @@ mimu_add_test(filters_tests
   SOURCES
     components_test.cc
     filters_test.cc
+    params_test.cc
   LIBS mimu_filters)
 
 # The paper's qualitative findings on the simulated tests, and real-data (BROAD) bounds.

@@ -37,10 +37,11 @@ class BroadTest : public ::testing::TestWithParam<BroadCase> {};
 TEST_P(BroadTest, EveryNineAxisFilterIsBelowTheBound) {
   MIMU_SKIP_WITHOUT_BROAD(GetParam().trial);
   const io::BroadTrial trial = io::ReadBroadMat(mimu::testing::BroadTrialPath(GetParam().trial));
-  for (const std::string& method : NineAxisFilterMethods()) {
-    const Trajectory est = RunFilter(method, trial.imu);
+  for (const FilterMethod method : NineAxisFilterMethods()) {
+    const Trajectory est = RunFilter(DefaultFilterConfig(method), trial.imu);
     const eval::OrientationMetrics m = eval::ScoreBroadTrial(trial, est);
-    EXPECT_LT(m.all.total_deg, GetParam().bound_deg) << method << " on " << GetParam().trial;
+    EXPECT_LT(m.all.total_deg, GetParam().bound_deg)
+        << FilterMethodName(method) << " on " << GetParam().trial;
     EXPECT_GT(m.all.samples, trial.imu.size() / 2);
   }
 }
@@ -58,8 +59,8 @@ TEST(BroadTest, IecfSixAxisHeadingOffsetRemovedInclinationIsSane) {
   const io::BroadTrial trial = io::ReadBroadMat(mimu::testing::BroadTrialPath(stem));
   eval::BroadRunOptions options;
   options.score.remove_heading_offset = true;
-  const eval::OrientationMetrics m =
-      eval::ScoreBroadTrial(trial, RunFilter("iecf6", trial.imu), options);
+  const eval::OrientationMetrics m = eval::ScoreBroadTrial(
+      trial, RunFilter(DefaultFilterConfig(FilterMethod::kIecf6), trial.imu), options);
   EXPECT_LT(m.all.inclination_deg, kUndisturbedBoundDeg);
 }
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <variant>
 
 #include "core/error.h"
 #include "filters/filter.h"
@@ -23,6 +24,20 @@ constexpr double kDt = 1.0 / kRateHz;
 
 bool UsesMag(const std::string& method) { return method != "iecf6"; }
 
+/// The paper's config of `method` (a name).
+FilterConfig Config(const std::string& method) {
+  return DefaultFilterConfig(ParseFilterMethod(method));
+}
+
+/// The same with `edit` applied to its Params struct (a generic callable: every Params struct
+/// has the shared fields bias_lowpass, mag_rejection, acc_rejection_threshold, ...).
+template <class Edit>
+FilterConfig ConfigWith(const std::string& method, Edit edit) {
+  FilterConfig c = Config(method);
+  std::visit(edit, c.params);
+  return c;
+}
+
 /// Steady-state jitter floor on noise-free data, deg. Madgwick's GDA steps by β Δt along the
 /// normalised gradient even when the gradient is only rounding noise (Madgwick 2011 Eq. 44), so
 /// it dithers by about β Δt = 0.1 rad/s · 0.01 s = 0.06° around the truth; the others settle.
@@ -37,10 +52,10 @@ double TotalErrorDeg(const Quat& est, const Quat& ref) {
 }
 double YawDeg(const Quat& q) { return QuatToEulerZyx(q)[2] * kRadToDeg; }
 
-/// Runs `method` over a log, starting from q_start, returns the final orientation.
-Quat RunFrom(const std::string& method, const ImuLog& log, const Quat& q_start,
-             const nlohmann::json& params = {}, bool use_mag = true) {
-  auto f = MakeFilter(method, log.MeanDt(), params);
+/// Runs a filter over a log, starting from q_start, returns the final orientation.
+Quat RunFrom(const FilterConfig& config, const ImuLog& log, const Quat& q_start,
+             bool use_mag = true) {
+  auto f = MakeFilter(config, log.MeanDt());
   f->Initialize(q_start);
   for (int i = 1; i < log.size(); ++i) {
     const Vec3 mag = log.mag.row(i).transpose();
@@ -57,21 +72,20 @@ TEST_P(FilterTest, InitialHeadingIsYawFromEast) {
   const Vec3 acc = q_true.conjugate() * RestSpecificForceEnu();
   const Vec3 mag = q_true.conjugate() * FieldEnu();
   EXPECT_NEAR(mag.x(), FieldEnu().y(), 1e-9);  // the field's north part is along sensor x
-  auto f = MakeFilter(GetParam(), kDt);
+  auto f = MakeFilter(Config(GetParam()), kDt);
   f->Initialize(acc, &mag);
   EXPECT_NEAR(YawDeg(f->q()), 90.0, 1e-9);
   EXPECT_LT(TotalErrorDeg(f->q(), q_true), 1e-9);
   // Then it stays there on static data (the magnetic reference direction is right).
   const auto log = MakeStaticLog(3000, kRateHz, q_true);
-  const Quat q_end = RunFrom(GetParam(), log.imu, f->q(), {}, UsesMag(GetParam()));
+  const Quat q_end = RunFrom(Config(GetParam()), log.imu, f->q(), UsesMag(GetParam()));
   EXPECT_LT(TotalErrorDeg(q_end, q_true), 0.01 + JitterDeg(GetParam()));
 }
 
 TEST_P(FilterTest, PureGyroIntegrationMatchesIntegrateGyroStep) {
   // No accelerometer (zero vector) and no magnetometer: the filter must reproduce the sequence
   // convention q_k = q_{k−1} ⊗ Exp(ω_k Δt) exactly.
-  nlohmann::json params = {{"bias_lowpass", {{"enabled", false}}}};
-  auto f = MakeFilter(GetParam(), kDt, params);
+  auto f = MakeFilter(ConfigWith(GetParam(), [](auto& p) { p.bias_lowpass.enabled = false; }), kDt);
   const Quat q0 = QuatFromEulerZyx(0.3, -0.2, 1.0);
   f->Initialize(q0);
   Quat q = q0;
@@ -87,7 +101,7 @@ TEST_P(FilterTest, StaticLevelConverges) {
   const Quat q_true = QuatFromEulerZyx(0.0, 0.0, 40.0 * kDegToRad);
   const Quat q_start = q_true * QuatExp(Vec3(0.15, -0.12, 0.25));
   const auto log = MakeStaticLog(60 * 100, kRateHz, q_true, Vec3::Zero(), 0.002, 0.02, 0.2);
-  const Quat q_end = RunFrom(GetParam(), log.imu, q_start, {}, UsesMag(GetParam()));
+  const Quat q_end = RunFrom(Config(GetParam()), log.imu, q_start, UsesMag(GetParam()));
   EXPECT_LT(InclinationErrorDeg(q_end, q_true), 0.3);
   if (UsesMag(GetParam())) {
     EXPECT_LT(TotalErrorDeg(q_end, q_true), 0.5);
@@ -98,7 +112,7 @@ TEST_P(FilterTest, StaticTiltedConverges) {
   const Quat q_true = QuatFromEulerZyx(35.0 * kDegToRad, -25.0 * kDegToRad, -120.0 * kDegToRad);
   const Quat q_start = q_true * QuatExp(Vec3(-0.2, 0.1, 0.3));
   const auto log = MakeStaticLog(60 * 100, kRateHz, q_true, Vec3::Zero(), 0.002, 0.02, 0.2);
-  const Quat q_end = RunFrom(GetParam(), log.imu, q_start, {}, UsesMag(GetParam()));
+  const Quat q_end = RunFrom(Config(GetParam()), log.imu, q_start, UsesMag(GetParam()));
   EXPECT_LT(InclinationErrorDeg(q_end, q_true), 0.3);
   if (UsesMag(GetParam())) {
     EXPECT_LT(TotalErrorDeg(q_end, q_true), 0.5);
@@ -109,7 +123,7 @@ TEST_P(FilterTest, InitializeFromAccMagIsTheTruth) {
   const Quat q_true = QuatFromEulerZyx(35.0 * kDegToRad, -25.0 * kDegToRad, -120.0 * kDegToRad);
   const Vec3 acc = q_true.conjugate() * RestSpecificForceEnu();
   const Vec3 mag = q_true.conjugate() * FieldEnu();
-  auto f = MakeFilter(GetParam(), kDt);
+  auto f = MakeFilter(Config(GetParam()), kDt);
   f->Initialize(acc, &mag);
   EXPECT_LT(TotalErrorDeg(f->q(), q_true), 1e-9);
   // Without a magnetometer: inclination right, yaw 0.
@@ -123,7 +137,7 @@ TEST_P(FilterTest, ConstantRateRotationIsTracked) {
   const Vec3 w(0.4, -0.3, 0.8);
   const auto log = MakeLog(
       3000, kRateHz, q0, [&](double) { return w; }, [](double) { return FieldEnu(); });
-  auto f = MakeFilter(GetParam(), kDt);
+  auto f = MakeFilter(Config(GetParam()), kDt);
   f->Initialize(q0);
   double max_err = 0.0;
   for (int i = 1; i < log.imu.size(); ++i) {
@@ -139,7 +153,7 @@ TEST_P(FilterTest, GyroBiasConvergesOnStaticLog) {
   const Quat q_true = QuatFromEulerZyx(0.1, -0.2, 0.7);
   const Vec3 bias = Vec3(0.5, -0.3, 0.2) * kDegToRad;
   const auto log = MakeStaticLog(60 * 100, kRateHz, q_true, bias, 0.003, 0.02, 0.2);
-  auto f = MakeFilter(GetParam(), kDt);
+  auto f = MakeFilter(Config(GetParam()), kDt);
   f->Initialize(q_true);
   for (int i = 1; i < log.imu.size(); ++i) {
     const Vec3 mag = log.imu.mag.row(i).transpose();
@@ -158,19 +172,19 @@ TEST_P(FilterTest, AccRejectionFlagsExternalAcceleration) {
   auto log = MakeStaticLog(500, kRateHz, q_true);
   constexpr int kFirstAccelerated = 200;
   log.imu.acc.bottomRows(500 - kFirstAccelerated) *= 1.3;
-  const Trajectory traj =
-      RunFilter(GetParam(), log.imu, {{"acc_rejection_threshold", 0.1}}, &q_true);
+  const Trajectory traj = RunFilter(
+      ConfigWith(GetParam(), [](auto& p) { p.acc_rejection_threshold = 0.1; }), log.imu, &q_true);
   const VecX& rejected = *traj.extra.Find("acc_rejected");
   EXPECT_EQ(rejected.head(kFirstAccelerated).sum(), 0.0);
   EXPECT_EQ(rejected.tail(500 - kFirstAccelerated).minCoeff(), 1.0);
-  const Trajectory plain = RunFilter(GetParam(), log.imu, {}, &q_true);
+  const Trajectory plain = RunFilter(Config(GetParam()), log.imu, &q_true);
   EXPECT_EQ(plain.extra.Find("acc_rejected")->sum(), 0.0);
 }
 
 TEST_P(FilterTest, RunFilterOutputsOneRowPerSample) {
   const Quat q_true = QuatFromEulerZyx(0.1, 0.05, 0.3);
   const auto log = MakeStaticLog(500, kRateHz, q_true);
-  const Trajectory traj = RunFilter(GetParam(), log.imu);
+  const Trajectory traj = RunFilter(Config(GetParam()), log.imu);
   ASSERT_EQ(traj.size(), 500);
   EXPECT_EQ(traj.t, log.imu.t);
   ASSERT_TRUE(traj.has_bias());
@@ -182,26 +196,11 @@ TEST_P(FilterTest, RunFilterOutputsOneRowPerSample) {
   }
 }
 
-TEST_P(FilterTest, UnknownParamKeyIsAnError) {
-  EXPECT_THROW(MakeFilter(GetParam(), kDt, {{"no_such_key", 1.0}}), Error);
-  EXPECT_THROW(MakeFilter(GetParam(), kDt, {{"bias_lowpass", {{"cutof_hz", 1.0}}}}), Error);
-  EXPECT_THROW(MakeFilter(GetParam(), kDt, {{"preset", "no_such_preset"}}), Error);
-  EXPECT_THROW(MakeFilter(GetParam(), kDt, {{"bias_lowpass", 1.0}}), Error);
-  // A null sub-object means "not given", as in the simulator's and smoother's params.
-  EXPECT_NO_THROW(MakeFilter(GetParam(), kDt, {{"bias_lowpass", nullptr}}));
-}
-
-TEST_P(FilterTest, PresetsAreAcceptedAndOverridable) {
-  for (const char* preset : {"paper", "broad"}) {
-    EXPECT_NO_THROW(MakeFilter(GetParam(), kDt, {{"preset", preset}})) << preset;
-    EXPECT_NO_THROW(
-        MakeFilter(GetParam(), kDt, {{"preset", preset}, {"mag_rejection", {{"dwell_s", 0.5}}}}))
-        << preset;
-  }
-  // The broad preset still tracks a static tilted sensor.
+TEST_P(FilterTest, BroadPresetTracksAStaticTiltedSensor) {
   const Quat q_true = QuatFromEulerZyx(0.3, -0.2, 1.0);
   const auto log = MakeStaticLog(3000, kRateHz, q_true);
-  const Trajectory traj = RunFilter(GetParam(), log.imu, {{"preset", "broad"}});
+  const Trajectory traj =
+      RunFilter(DefaultFilterConfig(ParseFilterMethod(GetParam()), FilterPreset::kBroad), log.imu);
   EXPECT_LT(TotalErrorDeg(traj.q(traj.size() - 1), q_true), 0.05 + JitterDeg(GetParam()));
 }
 
@@ -227,7 +226,7 @@ TEST_P(NineAxisFilterTest, HeadingFollowsRotatedField) {
   const auto log = MakeLog(
       static_cast<int>(duration_s * kRateHz), kRateHz, q_true, [](double) { return Vec3::Zero(); },
       [](double t) { return FieldEnu(t < 1.5 ? 0.0 : kTurnDeg * kDegToRad); });
-  const Quat q_end = RunFrom(GetParam(), log.imu, q_true);
+  const Quat q_end = RunFrom(Config(GetParam()), log.imu, q_true);
   EXPECT_NEAR(YawDeg(q_end), 20.0 - kTurnDeg, 0.5);
   EXPECT_LT(InclinationErrorDeg(q_end, q_true), 0.3);
 }
@@ -239,8 +238,8 @@ TEST_P(NineAxisFilterTest, MagRejectionFlagsMagnitudeJump) {
   const auto log = MakeLog(
       2000, kRateHz, q_true, [](double) { return Vec3::Zero(); },
       [](double t) { return t < 5.0 ? FieldEnu() : Vec3(1.2 * FieldEnu(kPi / 4)); });
-  nlohmann::json params = {{"mag_rejection", {{"enabled", true}}}};
-  const Trajectory traj = RunFilter(GetParam(), log.imu, params, &q_true);
+  const Trajectory traj = RunFilter(
+      ConfigWith(GetParam(), [](auto& p) { p.mag_rejection.enabled = true; }), log.imu, &q_true);
   const VecX& rejected = *traj.extra.Find("mag_rejected");
   EXPECT_EQ(rejected.head(499).sum(), 0.0);
   EXPECT_EQ(rejected.tail(1500).minCoeff(), 1.0);
@@ -254,24 +253,24 @@ TEST_P(NineAxisFilterTest, AllZeroMagnetometerIsAnError) {
       200, kRateHz, q_true, [](double) { return Vec3::Zero(); }, [](double) { return FieldEnu(); });
   log.imu.mag.setZero();
   try {
-    RunFilter(GetParam(), log.imu);
+    RunFilter(Config(GetParam()), log.imu);
     FAIL() << "no error for an all-zero magnetometer";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("reads zero in every sample"), std::string::npos)
         << e.what();
   }
-  EXPECT_NO_THROW(RunFilter("iecf6", log.imu));   // 6-axis: the magnetometer is not used
-  log.imu.mag.row(100) = FieldEnu().transpose();  // one real sample: zeros are skipped gaps
-  EXPECT_NO_THROW(RunFilter(GetParam(), log.imu));
+  EXPECT_NO_THROW(RunFilter(Config("iecf6"), log.imu));  // 6-axis: the magnetometer is not used
+  log.imu.mag.row(100) = FieldEnu().transpose();         // one real sample: zeros are skipped gaps
+  EXPECT_NO_THROW(RunFilter(Config(GetParam()), log.imu));
 }
 
 INSTANTIATE_TEST_SUITE_P(NineAxisMethods, NineAxisFilterTest,
-                         ::testing::ValuesIn(NineAxisFilterMethods()),
+                         ::testing::ValuesIn(FilterMethodNames(NineAxisFilterMethods())),
                          [](const auto& info) { return info.param; });
 
-TEST(MakeFilter, UnknownMethodIsAnError) {
-  EXPECT_THROW(MakeFilter("kalman", kDt), Error);
-  EXPECT_THROW(MakeFilter("gda", 0.0), Error);
+TEST(MakeFilter, NonPositiveSampleTimeIsAnError) {
+  EXPECT_THROW(MakeFilter(Config("gda"), 0.0), Error);
+  EXPECT_THROW(MakeFilter(Config("gda"), -0.01), Error);
 }
 
 TEST(QuatFromAccMag, MatchesTruthOverRandomOrientations) {

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <string>
+#include <variant>
 
 #include "eval/metrics.h"
 #include "filters/filter.h"
@@ -21,9 +22,24 @@
 namespace mimu::filters {
 namespace {
 
-// Table 1's parameters ("paper" preset), explicitly.
-const nlohmann::json kPaper = {{"preset", "paper"}};
-const nlohmann::json kNoRejection = {{"preset", "paper"}, {"mag_rejection", {{"enabled", false}}}};
+// Table 1's parameters (preset kPaper), explicitly.
+FilterConfig Paper(const std::string& method) {
+  return DefaultFilterConfig(ParseFilterMethod(method), FilterPreset::kPaper);
+}
+
+/// Table 1's parameters with the magnetic rejection switched on (at `threshold`, a.u.) or off.
+FilterConfig PaperWithRejection(const std::string& method, bool enabled, double threshold = 0.05) {
+  FilterConfig c = Paper(method);
+  std::visit(
+      [&](auto& p) {
+        p.mag_rejection.enabled = enabled;
+        p.mag_rejection.magnitude_threshold = threshold;
+      },
+      c.params);
+  return c;
+}
+
+FilterConfig NoRejection(const std::string& method) { return PaperWithRejection(method, false); }
 
 struct SimRun {
   sim::SimOutput sim;
@@ -51,7 +67,7 @@ TEST_P(PaperTestB, AttitudeDecoupledInIecfAndDlkfOnly) {
   const SimRun r = Simulate("B", GetParam());
   const double t0 = FirstDisturbance(r.sim) - 0.5;
   for (const std::string method : {"gda", "ekf", "iecf", "dlkf"}) {
-    const Trajectory est = RunFilter(method, r.calibrated, kNoRejection);
+    const Trajectory est = RunFilter(NoRejection(method), r.calibrated);
     const eval::EulerDeviation dev = eval::MaxEulerDeviation(est, t0, est.t[est.size() - 1]);
     const double attitude_dev = std::max(dev.max_abs_deg[0], dev.max_abs_deg[1]);
     if (method == "gda" || method == "ekf") {
@@ -72,12 +88,12 @@ TEST(PaperTestC, IecfRejectionHoldsYawOthersFollowTheDisturbedField) {
   const double t1 = r.calibrated.t[r.calibrated.size() - 1];
   ASSERT_GT(t1 - t0, 19.0 * 60.0);
   {
-    const Trajectory est = RunFilter("iecf", r.calibrated, kPaper);  // rejection on by default
+    const Trajectory est = RunFilter(Paper("iecf"), r.calibrated);  // rejection on by default
     const double yaw_dev = eval::MaxEulerDeviation(est, t0, t1).max_abs_deg[2];
     EXPECT_LT(yaw_dev, 1.0) << "iecf";
   }
   for (const std::string method : {"gda", "ekf", "dlkf"}) {
-    const Trajectory est = RunFilter(method, r.calibrated, kNoRejection);
+    const Trajectory est = RunFilter(NoRejection(method), r.calibrated);
     const double yaw_dev = eval::MaxEulerDeviation(est, t0, t1).max_abs_deg[2];
     EXPECT_GT(yaw_dev, 10.0) << method;
   }
@@ -87,12 +103,11 @@ class PaperTestE : public ::testing::TestWithParam<std::tuple<std::string, uint6
 
 TEST_P(PaperTestE, SixAxisYawBeatsThresholdRejection) {
   const SimRun r = Simulate(std::get<0>(GetParam()), std::get<1>(GetParam()));
-  const nlohmann::json rejection = {
-      {"preset", "paper"}, {"mag_rejection", {{"enabled", true}, {"magnitude_threshold", 0.05}}}};
+  const FilterConfig rejection = PaperWithRejection("iecf", true, 0.05);
   const double yaw_iecf =
-      eval::ScoreOrientation(RunFilter("iecf", r.calibrated, rejection), r.sim.truth).all.yaw_deg;
+      eval::ScoreOrientation(RunFilter(rejection, r.calibrated), r.sim.truth).all.yaw_deg;
   const double yaw_iecf6 =
-      eval::ScoreOrientation(RunFilter("iecf6", r.calibrated, kPaper), r.sim.truth).all.yaw_deg;
+      eval::ScoreOrientation(RunFilter(Paper("iecf6"), r.calibrated), r.sim.truth).all.yaw_deg;
   EXPECT_LT(yaw_iecf6, yaw_iecf);
 }
 

@@ -75,8 +75,10 @@ TEST(SmootherBroadExcerptTest, TotalRmseOnTheCommittedExcerpt) {
       << "heading " << m.all.heading_deg << ", inclination " << m.all.inclination_deg;
   // Seeing the whole log, the smoother improves on the online filter it starts from.
   const SmootherParams defaults;
+  const filters::FilterConfig init_config =
+      filters::DefaultFilterConfig(filters::ParseFilterMethod(defaults.init_filter));
   const eval::OrientationMetrics init =
-      eval::ScoreOrientation(filters::RunFilter(defaults.init_filter, imu), ref, movement, imu.gyr);
+      eval::ScoreOrientation(filters::RunFilter(init_config, imu), ref, movement, imu.gyr);
   EXPECT_LT(m.all.total_deg, init.all.total_deg) << defaults.init_filter;
 }
 
