@@ -99,7 +99,14 @@ int main(int argc, char** argv) {
                  "params JSON for every method, or an object keyed by method name");
   app.add_option("--trials", opt.trial_filter, "only the trials whose path contains this");
   app.add_option("--json", opt.json_out, "also write every figure to this JSON file");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help prints and succeeds; a usage error is one line and exit code 2.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "broad_filters: error: " << e.what() << " (see --help)\n";
+    return 2;
+  }
   try {
     return Run(opt);
   } catch (const std::exception& e) {

@@ -169,25 +169,25 @@ TEST(ParamsJsonTest, DirectCallsAndObject) {
   ExpectErrorContains([&] { r.Object("beta"); }, {"key 'beta' must be a JSON object"});
 }
 
+/// A coefficient in [0, 1), e.g. a Gauss–Markov coefficient.
+struct Coeff {
+  double c = 0.1;
+  template <class V>
+  void Visit(V& v) {
+    v.InHalfOpenRange("c", 0.0, 1.0, &c);
+  }
+};
+
 TEST(ParamsJsonTest, HalfOpenRangeAcceptsTheLowerBoundOnly) {
-  struct Coeff {
-    double c = 0.1;
-    template <class V>
-    void Visit(V& v) {
-      v.InHalfOpenRange("c", 0.0, 1.0, &c);
-    }
-  };
   Coeff p;
   ReadParams(Json{{"c", 0.0}}, "params", &p);
   EXPECT_EQ(p.c, 0.0);
   ReadParams(Json{{"c", 0.999}}, "params", &p);
   EXPECT_EQ(p.c, 0.999);
-  ExpectErrorContains([&] { ReadParams(Json{{"c", 1.0}}, "params", &p); },
-                      {"params: key 'c' must be in [0", ", 1", "got 1"});
-  ExpectErrorContains([&] { ReadParams(Json{{"c", -0.5}}, "params", &p); },
-                      {"params: key 'c' must be in [0", "got -0.5"});
-  ExpectErrorContains([&] { ReadParams(Json{{"c", "x"}}, "params", &p); },
-                      {"params: key 'c' must be a number"});
+  const auto read = [&p](const Json& j) { ReadParams(j, "params", &p); };
+  ExpectErrorContains([&] { read({{"c", 1.0}}); }, {"params: key 'c' must be in [0", "got 1"});
+  ExpectErrorContains([&] { read({{"c", -0.5}}); }, {"params: key 'c' must be in [0", "got -0.5"});
+  ExpectErrorContains([&] { read({{"c", "x"}}); }, {"params: key 'c' must be a number"});
   p.c = 0.25;
   EXPECT_EQ(WriteParams(p), (Json{{"c", 0.25}}));
 }

@@ -4,4 +4,5 @@ mimu_add_test(eval_tests
     broad_runner_test.cc
     tables_test.cc
     paper_tests_test.cc
+    filter_config_test.cc
   LIBS mimu_eval)
