@@ -12,6 +12,12 @@
 #include "filters/gda.h"
 #include "tests/filters/synthetic_log.h"
 
+// The public filter headers take typed params only: no JSON library behind them (the JSON edge
+// is eval/filter_config.h).
+#ifdef INCLUDE_NLOHMANN_JSON_HPP_
+#error "a filters/ header includes nlohmann/json.hpp"
+#endif
+
 namespace mimu::filters {
 namespace {
 
