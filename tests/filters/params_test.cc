@@ -230,5 +230,11 @@ TEST(FilterConfigTest, DefaultConfigsHoldTheMethodsParams) {
   EXPECT_EQ(std::get<IecfParams>(iecf6_broad.params).gain, IecfParams::BroadPreset().gain);
 }
 
+TEST(FilterConfigDeathTest, ParamsOfAnotherFilterAreAProgrammerError) {
+  FilterConfig c = DefaultFilterConfig(FilterMethod::kMahony);
+  c.method = FilterMethod::kGda;  // still holds MahonyParams
+  EXPECT_DEATH(MakeFilter(c, 0.01), "holds the params of another filter");
+}
+
 }  // namespace
 }  // namespace mimu::filters
