@@ -36,7 +36,7 @@ struct IecfParams {
   /// Algorithm gain K of Eq. 15, rad/s per unit vector error (>= 0), default 0.5 (Table 1).
   double gain = 0.5;
   /// Gain at start for fast initialisation, rad/s per unit error (>= 0), default 10 (x-io
-  /// Fusion's INITIAL_GAIN): converges from a poor TRIAD start within the ramp.
+  /// Fusion's INITIAL_GAIN): large, so that the first seconds correct the initial orientation.
   double initial_gain = 10.0;
   /// Time over which the gain ramps linearly from initial_gain down to gain, s (>= 0), default
   /// 3 (Fusion). The ramp runs after Initialize(acc, mag); Initialize(q) starts at `gain`.
