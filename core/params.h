@@ -44,6 +44,8 @@ inline Range Positive() { return {0.0, std::numeric_limits<double>::infinity(), 
 inline Range AtLeast(double lo) { return {lo, std::numeric_limits<double>::infinity()}; }
 /// lo <= x <= hi.
 inline Range Closed(double lo, double hi) { return {lo, hi}; }
+/// lo <= x < hi.
+inline Range ClosedOpen(double lo, double hi) { return {lo, hi, false, true}; }
 /// lo < x <= hi.
 inline Range OpenClosed(double lo, double hi) { return {lo, hi, true, false}; }
 /// lo < x < hi.
@@ -65,7 +67,6 @@ class ParamsChecker {
   void operator()(const char* key, const double* v, const Range& range);
   void operator()(const char* key, const int* v, const Range& range);
   void operator()(const char* key, const std::optional<double>* v, const Range& range);
-  void AtLeast(const char* key, double lo, const double* v) { (*this)(key, v, io::AtLeast(lo)); }
   template <class T>
   void OneOf(const char* /*key*/, const Choices<T>& /*choices*/, const T* /*v*/) {}
   template <class P>

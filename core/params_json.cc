@@ -76,13 +76,6 @@ void ParamsReader::operator()(const char* key, std::optional<Quat>* out) {
   }
 }
 
-void ParamsReader::AtLeast(const char* key, double lo, double* out) {
-  (*this)(key, out);
-  if (*out < lo) {
-    ThrowMustBe(key, ">= " + std::to_string(lo) + ", got " + std::to_string(*out));
-  }
-}
-
 void ParamsReader::operator()(const char* key, double* out, const Range& range) {
   const Json* v = Find(key);
   if (v == nullptr) return;

@@ -19,7 +19,7 @@
 //     the unknown-key check share one list and cannot drift apart.
 //   * Direct calls, for readers with presets or range checks:
 //       ParamsReader r(j, where);
-//       r.AtLeast("beta", 0.0, &p.beta);
+//       r("beta", &p.beta, io::AtLeast(0.0));
 //       SubFromJson(r.Object("sub"), r.Path("sub"), &p.sub);
 //       r.Finish();
 #ifndef MIMU_CORE_PARAMS_JSON_H_
@@ -65,8 +65,6 @@ class ParamsReader {
   /// A quaternion as [w, x, y, z] (file order), normalised on read; zero norm is an error.
   void operator()(const char* key, std::optional<Quat>* out);
 
-  /// A finite number that must be >= lo.
-  void AtLeast(const char* key, double lo, double* out);
   /// Numbers that must lie in `range` (an optional one only when set).
   void operator()(const char* key, double* out, const Range& range);
   void operator()(const char* key, int* out, const Range& range);
@@ -145,7 +143,6 @@ class ParamsWriter {
   void operator()(const char* key, const std::optional<Mat3>* v);
   void operator()(const char* key, const std::optional<Quat>* v);
   /// Range checks are the reader's business; the writer writes the number.
-  void AtLeast(const char* key, double /*lo*/, const double* v) { (*this)(key, v); }
   template <class T>
   void operator()(const char* key, const T* v, const Range& /*range*/) {
     (*this)(key, v);
@@ -222,7 +219,6 @@ class ParamsDocumenter {
                                                 ? ", or null"
                                                 : ""));
   }
-  void AtLeast(const char* key, double lo, const double* v) { (*this)(key, v, io::AtLeast(lo)); }
   template <class T>
   void OneOf(const char* key, const Choices<T>& choices, const T* v) {
     std::string names;

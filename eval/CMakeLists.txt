@@ -6,6 +6,7 @@ add_library(mimu_eval
   broad_reference.cc
   tables.cc
   estimators.cc
+  filter_config.cc
   paper_tests.cc
   data_paths.cc
 )

@@ -345,9 +345,4 @@ void WriteScenario(const SimOutput& out, const std::string& out_dir);
 
 }  // namespace mimu::sim
 
-// Transitional: callers outside sim/ (tests/smoother, tests/filters) still reach the string-name
-// and JSON overloads through this header. Drop this include once they include
-// sim/scenario_json.h themselves; nothing above needs nlohmann.
-#include "sim/scenario_json.h"  // IWYU pragma: export
-
 #endif  // MIMU_SIM_SCENARIOS_H_

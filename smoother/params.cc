@@ -18,6 +18,17 @@ const io::Choices<HardIronPolicy>& HardIronPolicyChoices() {
   return kPolicies;
 }
 
+const io::Choices<filters::FilterMethod>& InitFilterChoices() {
+  static const io::Choices<filters::FilterMethod> kMethods = [] {
+    io::Choices<filters::FilterMethod> c;
+    for (filters::FilterMethod m : filters::FilterMethods()) {
+      c.emplace_back(filters::FilterMethodName(m), m);
+    }
+    return c;
+  }();
+  return kMethods;
+}
+
 void SmootherParams::Validate(const std::string& source) const {
   io::CheckParams(*this, source + ": smoother params");
 }

@@ -20,6 +20,7 @@
 
 #include "core/params.h"
 #include "core/signal.h"
+#include "filters/filter.h"
 #include "smoother/disturbance.h"
 #include "smoother/mag_delay.h"
 #include "smoother/preintegration.h"
@@ -134,6 +135,8 @@ enum class HardIronPolicy {
   kAutoCoverage,
 };
 const io::Choices<HardIronPolicy>& HardIronPolicyChoices();
+/// The filter methods by name (filters::FilterMethodName), for init_filter.
+const io::Choices<filters::FilterMethod>& InitFilterChoices();
 
 /// The joint hard iron: the clean knots' residual becomes the full field vector against the
 /// tilt, wrapped so that it moves only heading; started from the sphere fit when trustworthy.
@@ -292,8 +295,9 @@ struct SmootherParams {
   MagnetometerParams magnetometer;
   RestParams rest;
   SolverParams solver;
-  /// Initialisation filter (a filters::MakeFilter method name), default "mahony".
-  std::string init_filter = "mahony";
+  /// The online filter whose pass initialises orientation and bias, with its paper defaults
+  /// (default mahony).
+  filters::FilterMethod init_filter = filters::FilterMethod::kMahony;
   /// Compute the per-knot 3x3 orientation covariance (smoother/covariance.h), default false.
   bool compute_covariance = false;
 
@@ -308,7 +312,7 @@ struct SmootherParams {
     v.Section("magnetometer", &magnetometer);
     v.Section("rest", &rest);
     v.Section("solver", &solver);
-    v("init_filter", &init_filter);
+    v.OneOf("init_filter", InitFilterChoices(), &init_filter);
     v("compute_covariance", &compute_covariance);
   }
 

@@ -150,7 +150,7 @@ void Initialise(Context* c) {
   ImuLog init_log = *c->log;
   if (!c->use_mag) init_log.mag.resize(0, 3);
   if (c->use_mag) init_log.mag.rowwise() -= c->hard_iron_start.transpose();
-  const Trajectory init = filters::RunFilter(c->p.init_filter, init_log);
+  const Trajectory init = filters::RunFilter(filters::DefaultFilterConfig(c->p.init_filter), init_log);
   State& st = c->st;
   for (int a = 0; a < 3; ++a) st.hard_iron[a] = c->hard_iron_start[a];
   st.q.resize(4 * c->nk);

@@ -29,7 +29,7 @@ struct Inner {
 
   template <class V>
   void Visit(V& v) {
-    v.AtLeast("gain", 0.0, &gain);
+    v("gain", &gain, io::AtLeast(0.0));
     v("count", &count);
   }
 };
@@ -133,7 +133,7 @@ TEST(ParamsJsonTest, ErrorsNameTheKeyPathAndTheExpectedType) {
       {R"({"mode": 1})", {"key 'mode' must be one of", "got 1"}},
       {R"({"inner": 3})", {"params.inner: must be a JSON object"}},
       {R"({"inner": {"count": 2.5}})", {"params.inner: key 'count' must be an integer"}},
-      {R"({"inner": {"gain": -1}})", {"params.inner: key 'gain' must be >= 0", "got -1"}},
+      {R"({"inner": {"gain": -1}})", {"params.inner: key 'gain' must be a number >= 0", "got -1"}},
       {R"({"inner": {"gian": 1}})", {"params.inner: unknown key 'gian'"}},
       {R"({"rate": 100})", {"params: unknown key 'rate'"}},
   };
@@ -154,7 +154,7 @@ TEST(ParamsJsonTest, DirectCallsAndObject) {
   const Json j = Json::parse(R"({"beta": 0.2, "sub": {"x": 1}, "empty": {}, "none": null})");
   ParamsReader r(j, "filter 'gda' params");
   double beta = 0.1, missing = 7.0;
-  r.AtLeast("beta", 0.0, &beta);
+  r("beta", &beta, io::AtLeast(0.0));
   r("missing", &missing);
   EXPECT_EQ(beta, 0.2);
   EXPECT_EQ(missing, 7.0);
@@ -167,6 +167,29 @@ TEST(ParamsJsonTest, DirectCallsAndObject) {
   r.Object("empty");
   EXPECT_NO_THROW(r.Finish());
   ExpectErrorContains([&] { r.Object("beta"); }, {"key 'beta' must be a JSON object"});
+}
+
+/// A coefficient in [0, 1), e.g. a Gauss–Markov coefficient.
+struct Coeff {
+  double c = 0.1;
+  template <class V>
+  void Visit(V& v) {
+    v("c", &c, io::ClosedOpen(0.0, 1.0));
+  }
+};
+
+TEST(ParamsJsonTest, HalfOpenRangeAcceptsTheLowerBoundOnly) {
+  Coeff p;
+  ReadParams(Json{{"c", 0.0}}, "params", &p);
+  EXPECT_EQ(p.c, 0.0);
+  ReadParams(Json{{"c", 0.999}}, "params", &p);
+  EXPECT_EQ(p.c, 0.999);
+  const auto read = [&p](const Json& j) { ReadParams(j, "params", &p); };
+  ExpectErrorContains([&] { read({{"c", 1.0}}); }, {"params: key 'c' must be in [0", "got 1"});
+  ExpectErrorContains([&] { read({{"c", -0.5}}); }, {"params: key 'c' must be in [0", "got -0.5"});
+  ExpectErrorContains([&] { read({{"c", "x"}}); }, {"params: key 'c' must be a number"});
+  p.c = 0.25;
+  EXPECT_EQ(WriteParams(p), (Json{{"c", 0.25}}));
 }
 
 TEST(ParamsJsonTest, WriterRoundTripsEveryField) {

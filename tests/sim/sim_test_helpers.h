@@ -8,6 +8,7 @@
 
 #include "core/conventions.h"
 #include "core/types.h"
+#include "sim/scenario_json.h"
 #include "sim/scenarios.h"
 
 namespace mimu::sim::testing {

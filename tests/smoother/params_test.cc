@@ -60,7 +60,7 @@ TEST(SmootherParamsTest, KeysReachTheirMembers) {
   EXPECT_EQ(p.magnetometer.hard_iron.policy, HardIronPolicy::kAutoCoverage);
   EXPECT_EQ(p.magnetometer.delay.fixed_s, -0.0123);
   EXPECT_EQ(p.magnetometer.reference.dip_deg, 61.2);
-  EXPECT_EQ(p.init_filter, "ekf");
+  EXPECT_EQ(p.init_filter, filters::FilterMethod::kEkf);
   // A stage's own struct is the leaf: the rest detector's parameters are read into it.
   const SmootherParams d;
   EXPECT_NE(p.rest.detection.gyr_norm_max_rad_s, d.rest.detection.gyr_norm_max_rad_s);
