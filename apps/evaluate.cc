@@ -108,8 +108,7 @@ void AddMethodOptions(CLI::App* cmd, MethodOptions* o) {
   for (const auto& m : eval::EstimatorMethods()) {
     cmd->add_option("--params-" + m, o->params_files[m],
                     "params JSON for " + m +
-                        (m == eval::kSmootherMethod ? " (SmootherParams keys)"
-                                                    : " (filter keys, filters/" + m + ".h)"));
+                        " (keys: mimu params " + m + ")");
   }
   cmd->add_option("--json", o->json_out, "also write every figure to this JSON file");
 }

@@ -1,20 +1,29 @@
-// mimu params: every parameter key of an estimator with its default and allowed values, from
-// the same field list that reads the params JSON (core/params.h), so it cannot drift from it.
+// mimu params: every parameter key of an estimator or of the simulator with its default and
+// allowed values, from the same field list that reads the params JSON (core/params.h), so the
+// listing cannot drift from what is read.
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "apps/commands.h"
 #include "core/error.h"
 #include "core/params_json.h"
+#include "eval/filter_config.h"
+#include "filters/filter.h"
+#include "sim/scenario_id.h"
+#include "sim/scenarios.h"
 #include "smoother/smoother.h"
 
 namespace mimu::apps {
 namespace {
 
 struct ParamsOptions {
-  std::string estimator;
+  std::string name;
+  std::string preset = "paper";
+  std::string scenario = "A";
   bool json = false;
 };
 
@@ -36,16 +45,52 @@ void Show(const P& defaults, bool json) {
   }
 }
 
+/// A filter's keys: the edge's "preset" and "init_average_s" (eval/filter_config.h), then its
+/// Params struct's field list on the chosen preset's defaults.
+void ShowFilter(const ParamsOptions& o) {
+  const auto& presets = eval::FilterPresetChoices();
+  const auto it = std::find_if(presets.begin(), presets.end(),
+                               [&o](const auto& c) { return o.preset == c.first; });
+  if (it == presets.end()) throw Error("mimu params: --preset must be paper or broad");
+  const filters::FilterPreset preset = it->second;
+  const filters::FilterConfig config =
+      filters::DefaultFilterConfig(filters::ParseFilterMethod(o.name), preset);
+  if (o.json) {
+    std::cout << eval::FilterConfigToJson(config).dump(2) << "\n";
+    return;
+  }
+  std::vector<io::ParamDoc> rows = {
+      {"preset", "\"" + o.preset + "\"", "paper | broad (read first: the defaults below)"},
+      {"init_average_s", io::Json(config.init_average_s).dump(),
+       io::AtLeast(0.0).Describe() + " (initial averaging window, s)"}};
+  const std::vector<io::ParamDoc> fields =
+      std::visit([](const auto& p) { return io::DescribeParams(p); }, config.params);
+  rows.insert(rows.end(), fields.begin(), fields.end());
+  Print(rows);
+}
+
 void Run(const ParamsOptions& o) {
-  if (o.estimator == "smoother") return Show(smoother::SmootherParams(), o.json);
-  throw Error("mimu params: unknown estimator '" + o.estimator + "' (known: smoother)");
+  if (o.name == "smoother") return Show(smoother::SmootherParams(), o.json);
+  if (o.name == "simulate") {
+    return Show(sim::DefaultSimParams(sim::ParseScenario(o.scenario)), o.json);
+  }
+  if (filters::FindFilterMethod(o.name)) return ShowFilter(o);
+  std::string known = "smoother, simulate";
+  for (const std::string& m : filters::FilterMethodNames(filters::FilterMethods())) {
+    known += ", " + m;
+  }
+  throw Error("mimu params: unknown name '" + o.name + "' (known: " + known + ")");
 }
 
 void Register(CLI::App& app) {
   auto opts = std::make_shared<ParamsOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "params", "List an estimator's parameter keys (JSON paths) with defaults and ranges");
-  cmd->add_option("estimator", opts->estimator, "smoother")->required();
+      "params", "List the parameter keys (JSON paths) of an estimator or the simulator, with "
+                "defaults and allowed values");
+  cmd->add_option("name", opts->name, "smoother, a filter method (gda, iecf, ...), or simulate")
+      ->required();
+  cmd->add_option("--preset", opts->preset, "filter preset whose defaults are shown (paper)");
+  cmd->add_option("--scenario", opts->scenario, "scenario whose defaults are shown (A)");
   cmd->add_flag("--json", opts->json, "print the defaults as a params JSON document instead");
   cmd->callback([opts]() { Run(*opts); });
 }

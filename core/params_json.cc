@@ -3,7 +3,9 @@
 #include <glog/logging.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <limits>
 
 #include "core/error.h"
 
@@ -12,6 +14,15 @@ namespace {
 
 /// Quaternions with a norm below this are rejected (no direction to normalise to).
 constexpr double kMinQuatNorm = 1e-9;
+
+/// An integer JSON value that an int holds (get<int>() would wrap larger ones silently).
+bool FitsInt(const Json& v) {
+  if (v.is_number_unsigned()) {
+    return v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<int>::max());
+  }
+  const int64_t i = v.get<int64_t>();
+  return i >= std::numeric_limits<int>::min() && i <= std::numeric_limits<int>::max();
+}
 
 }  // namespace
 
@@ -26,7 +37,7 @@ void ParamsReader::operator()(const char* key, double* out) {
 void ParamsReader::operator()(const char* key, int* out) {
   const Json* v = Find(key);
   if (v == nullptr) return;
-  if (!v->is_number_integer()) ThrowMustBe(key, "an integer");
+  if (!v->is_number_integer() || !FitsInt(*v)) ThrowMustBe(key, "an integer");
   *out = v->get<int>();
 }
 
@@ -87,7 +98,7 @@ void ParamsReader::operator()(const char* key, double* out, const Range& range) 
 void ParamsReader::operator()(const char* key, int* out, const Range& range) {
   const Json* v = Find(key);
   if (v == nullptr) return;
-  if (!v->is_number_integer()) ThrowMustBe(key, range.Describe(true));
+  if (!v->is_number_integer() || !FitsInt(*v)) ThrowMustBe(key, range.Describe(true));
   const int i = v->get<int>();
   if (!range.Contains(i)) ThrowMustBe(key, range.Describe(true) + ", got " + v->dump());
   *out = i;

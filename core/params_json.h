@@ -1,6 +1,6 @@
 // Strict params JSON: the one way mimukit reads a JSON object into a Params struct (and writes
-// the effective parameters back). Used by the filters' and the simulator's params; the
-// smoother's table-driven reader can use it too (see ParamsReader).
+// the effective parameters back). Every params struct of the toolkit is read through it from its
+// Visit() field list (core/params.h).
 //
 // Reading is strict so that a typo in a sweep config or a --params file never passes silently:
 // keys absent keep the struct's values (its defaults or a preset), a present key must have the
@@ -19,8 +19,9 @@
 //     the unknown-key check share one list and cannot drift apart.
 //   * Direct calls, for readers with presets or range checks:
 //       ParamsReader r(j, where);
-//       r("beta", &p.beta, io::AtLeast(0.0));
-//       SubFromJson(r.Object("sub"), r.Path("sub"), &p.sub);
+//       r.OneOf("preset", PresetChoices(), &preset);  // before the fields it selects
+//       r("init_average_s", &x, io::AtLeast(0.0));
+//       p.Visit(r);
 //       r.Finish();
 #ifndef MIMU_CORE_PARAMS_JSON_H_
 #define MIMU_CORE_PARAMS_JSON_H_

@@ -3,6 +3,7 @@
 #include <glog/logging.h>
 
 #include <cmath>
+#include <variant>
 
 #include "core/error.h"
 
@@ -144,6 +145,12 @@ std::unique_ptr<OrientationFilter> MakeFilter(const FilterConfig& config, double
     throw Error(std::string("filter '") + FilterMethodName(config.method) +
                 "': sample time must be positive, got " + std::to_string(dt));
   }
+  // Params set in code get the ranges their field lists declare, as params read from JSON.
+  std::visit(
+      [&config](const auto& p) {
+        io::CheckParams(p, std::string("filter '") + FilterMethodName(config.method) + "' params");
+      },
+      config.params);
   switch (config.method) {
     case FilterMethod::kGda:
       return std::make_unique<GdaFilter>(ParamsAs<GdaParams>(config), dt);

@@ -29,8 +29,8 @@ namespace mimu::filters {
 /// The undisturbed reference field (key "mag_reference" of a filter's JSON).
 struct MagReferenceParams {
   /// Reference field magnitude in the log's magnetometer units (µT, or 1 for normalised logs),
-  /// >= 0, default 0 = estimate from the first estimation_time_s seconds.
-  double field_magnitude = 0.0;
+  /// > 0; default unset (JSON null) = estimate from the first estimation_time_s seconds.
+  std::optional<double> field_magnitude;
   /// Reference dip angle, deg, positive when the field points below the horizon (northern
   /// hemisphere); default unset (JSON null) = estimate from the first estimation_time_s.
   std::optional<double> dip_deg;
@@ -41,8 +41,8 @@ struct MagReferenceParams {
   /// The field list (core/params_json.h): JSON keys, ranges, reading and writing.
   template <class V>
   void Visit(V& v) {
-    v("field_magnitude", &field_magnitude, io::AtLeast(0.0));
-    v("dip_deg", &dip_deg);
+    v("field_magnitude", &field_magnitude, io::Positive());
+    v("dip_deg", &dip_deg, io::Open(-90.0, 90.0));
     v("estimation_time_s", &estimation_time_s, io::AtLeast(0.0));
   }
 };

@@ -6,7 +6,7 @@
 // copied by hand and each default exists once. "Estimate it" is an empty optional or an enum,
 // never a magic 0. Measured figures behind the defaults are in docs/tuning.md.
 //
-// JSON keys (`mimu smooth --describe-params` prints every key with its default and range):
+// JSON keys (`mimu params smoother` prints every key with its default and range):
 //   knot_rate_hz, bias_segment_s, init_filter, compute_covariance,
 //   noise.{...}, gyroscope.{...}, velocity.{...}, accelerometer.{...},
 //   magnetometer.{mode, noise_rel, cauchy, delay.{...}, reference.{...}, disturbance.{...},
@@ -148,7 +148,8 @@ struct HardIronParams {
   /// auto_sphere: the least off-centre distance that counts as uncalibrated, relative to |F|
   /// (default 0.05, several times a calibrated sensor's residual offset).
   double auto_rel = 0.05;
-  /// auto_coverage: the least direction coverage (1/3 uniform, 0 for one axis; default 0.05).
+  /// auto_coverage: the least direction coverage, > 0 (1/3 uniform, 0 for one axis; default
+  /// 0.05).
   double min_coverage = 0.05;
 
   template <class V>
@@ -156,7 +157,7 @@ struct HardIronParams {
     v.OneOf("policy", HardIronPolicyChoices(), &policy);
     v("prior_rel", &prior_rel, io::Positive());
     v("auto_rel", &auto_rel, io::Positive());
-    v("min_coverage", &min_coverage, io::AtLeast(0.0));
+    v("min_coverage", &min_coverage, io::Positive());
   }
 };
 

@@ -72,16 +72,19 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
   }
 }
 
+/// What a full-field-vector residual may move: every orientation component, or heading only
+/// (HeadingOnlyJacobian: roll and pitch never see the magnetometer).
+enum class FieldAction { kAllAxes, kHeadingOnly };
+
 /// The full field vector of knot i, with the soft iron outside compensated segments and the
 /// knot's own hard iron (a compensated segment's knots with their segment's: with the global
-/// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A); heading_only
-/// wraps it so that it moves only heading.
-void AddFullVector(Context* c, int i, double info, bool heading_only, ceres::Problem* problem) {
+/// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
+void AddFullVector(Context* c, int i, double info, FieldAction action, ceres::Problem* problem) {
   State& st = c->st;
   const bool with_soft = c->soft_iron_on && st.knot_seg[i] < 0;
   ceres::CostFunction* f = with_soft ? MagFullSoftFactor::Create(c->iv[i], info)
                                      : MagFullFactor::Create(c->iv[i], info);
-  if (heading_only) f = new HeadingOnlyJacobian(f);
+  if (action == FieldAction::kHeadingOnly) f = new HeadingOnlyJacobian(f);
   auto* loss = new ceres::CauchyLoss(c->p.magnetometer.cauchy);
   if (with_soft) {
     problem->AddResidualBlock(f, loss, st.qk(i), st.field, st.hard_iron, st.soft_iron);
@@ -101,7 +104,7 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
     if (c->mag_bad[i]) continue;
     ++n_mag;
     if (m.mode == MagMode::kFull) {
-      AddFullVector(c, i, mag_info, false, problem);
+      AddFullVector(c, i, mag_info, FieldAction::kAllAxes, problem);
       continue;
     }
     // Soft rejection below the threshold: a knot whose field deviates by a fraction s of the
@@ -112,7 +115,7 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
       // With the joint hard iron, the full field vector against the tilt that gyro and
       // accelerometer give, still wrapped so that it moves only heading: the hard iron and the
       // field (magnitude and dip) see all three components, roll and pitch none.
-      AddFullVector(c, i, mag_info * soft, true, problem);
+      AddFullVector(c, i, mag_info * soft, FieldAction::kHeadingOnly, problem);
       continue;
     }
     const double horiz = c->F_ref * std::cos(c->dip_ref);

@@ -123,6 +123,19 @@ void ExpectUnknownKeysRejected(const std::string& where) {
   }
 }
 
+/// No key is listed twice in P's field list: two members under one key would be written as one
+/// JSON value (and read into both), which the round trip alone cannot see.
+template <class P>
+void ExpectNoDuplicateKeys(const P& p) {
+  const std::vector<io::ParamDoc> rows = io::DescribeParams(p);
+  std::map<std::string, int> count;
+  for (const io::ParamDoc& r : rows) ++count[r.path];
+  for (const auto& [path, n] : count) EXPECT_EQ(n, 1) << path << " is listed " << n << " times";
+  std::vector<std::string> leaves;
+  CollectLeaves(io::WriteParams(p), "", &leaves);
+  EXPECT_EQ(leaves.size(), rows.size());
+}
+
 }  // namespace mimu::testing
 
 #endif  // MIMU_TESTS_PARAMS_CHECK_H_

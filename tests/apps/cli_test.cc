@@ -14,7 +14,11 @@
 #include "core/conventions.h"
 #include "core/io/broad_mat.h"
 #include "core/io/csv.h"
+#include "core/params_json.h"
 #include "core/signal.h"
+#include "eval/filter_config.h"
+#include "filters/filter.h"
+#include "smoother/smoother.h"
 #include "tests/apps/run_mimu.h"
 #include "tests/test_util.h"
 
@@ -24,6 +28,7 @@ namespace {
 constexpr double kTol = 1e-6;  // degrees; scores of exact rotations, through 17-digit CSV text
 constexpr char kTrial[] = "07_undisturbed_fast_rotation_B";
 
+using testing::CountLines;
 using testing::ErrorCase;
 using testing::ExpectOneLineErrors;
 using testing::MimuBinary;
@@ -70,6 +75,29 @@ TEST_F(CliTest, VersionAndHelp) {
     EXPECT_EQ(h.code, 0) << cmd;
     EXPECT_NE(h.out.find("--"), std::string::npos) << cmd;
   }
+}
+
+TEST_F(CliTest, ParamsListsTheKeysTheReadersTake) {
+  // The smoother's defaults as a document: exactly what the params tree writes.
+  const RunResult j = RunMimu(dir_, "params smoother --json");
+  ASSERT_EQ(j.code, 0) << j.err;
+  EXPECT_EQ(nlohmann::json::parse(j.out), io::WriteParams(smoother::SmootherParams()));
+  // The listing: one line per key, with its default and range.
+  const RunResult t = RunMimu(dir_, "params smoother");
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_EQ(CountLines(t.out),
+            static_cast<int>(io::DescribeParams(smoother::SmootherParams()).size()));
+  EXPECT_NE(t.out.find("magnetometer.disturbance.hysteresis"), std::string::npos);
+  EXPECT_NE(t.out.find("in (0, 1]"), std::string::npos);
+  // A filter's document reads back into the same config (the broad preset's defaults).
+  const RunResult f = RunMimu(dir_, "params dlkf --preset broad --json");
+  ASSERT_EQ(f.code, 0) << f.err;
+  const filters::FilterConfig broad =
+      filters::DefaultFilterConfig(filters::FilterMethod::kDlkf, filters::FilterPreset::kBroad);
+  EXPECT_EQ(nlohmann::json::parse(f.out), eval::FilterConfigToJson(broad));
+  ExpectOneLineErrors(dir_, {{"params nosuch", "unknown name 'nosuch'"},
+                             {"params gda --preset fast", "--preset must be paper or broad"},
+                             {"params simulate --scenario Z", "unknown scenario 'Z'"}});
 }
 
 TEST_F(CliTest, ConvertEveryBroadTrialMatchesTheReader) {

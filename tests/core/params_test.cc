@@ -74,6 +74,9 @@ TEST(ParamsRangeTest, ReaderRejectsOutOfRangeWithTheKeyPath) {
                       {"p.limits: key 'count' must be an integer >= 1, got 0"});
   ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"count", 1.5}}}}, "p"); },
                       {"p.limits: key 'count' must be an integer >= 1"});
+  // Larger than an int holds: an error, not a silent wrap-around (4294967297 wraps to 1).
+  ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"count", 4294967297LL}}}}, "p"); },
+                      {"p.limits: key 'count' must be an integer >= 1"});
   ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"scale", 1.0}}}}, "p"); },
                       {"p.limits: key 'scale' must be in (-1, 1) or null, got 1"});
   ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"fraction", 0.0}}}}, "p"); },

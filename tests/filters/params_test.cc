@@ -14,6 +14,7 @@
 #include "core/params_json.h"
 #include "filters/filter.h"
 #include "tests/core/expect_error.h"
+#include "tests/params_check.h"
 
 namespace mimu::filters {
 namespace {
@@ -29,6 +30,16 @@ class Perturb {
   void operator()(const char*, bool* x) { *x = !*x; }
   void operator()(const char*, Vec3* x) { *x += Vec3(0.125, -0.5, 2.0); }
   void operator()(const char*, std::optional<double>* x) { *x = x->has_value() ? **x + 1.0 : 12.5; }
+  /// Unset: a value inside the range; set: moved as a plain number.
+  void operator()(const char* key, std::optional<double>* x, const io::Range& r) {
+    if (!x->has_value()) {
+      *x = std::isinf(r.hi) ? (std::isinf(r.lo) ? 0.0 : r.lo) + 12.5 : 0.5 * (r.lo + r.hi);
+      return;
+    }
+    double v = **x;
+    (*this)(key, &v, r);
+    *x = v;
+  }
   /// Unbounded above: up by 0.25; bounded: the midpoint, or the lower end when already there.
   void operator()(const char*, double* x, const io::Range& r) {
     if (std::isinf(r.hi)) {
@@ -192,6 +203,25 @@ TEST(FilterParamsTest, MethodSpecificRanges) {
                   "p: key 'initial_quat_sigma' must be a number >=");
   GdaParams gda;
   ExpectReadError(gda, Json{{"beta", -0.1}}, "p", "p: key 'beta' must be a number >= 0");
+}
+
+TEST(FilterParamsTest, ValuesSetInCodeGetTheSameRangeErrors) {
+  // MakeFilter checks a typed config against the ranges of its field list, as reading does.
+  FilterConfig c = DefaultFilterConfig(FilterMethod::kDlkf);
+  std::get<DlkfParams>(c.params).acc_markov_coeff = 1.0;
+  ExpectErrorContains([&] { MakeFilter(c, 0.01); },
+                      {"filter 'dlkf' params: key 'acc_markov_coeff' must be in [0, 1), got 1"});
+  c = DefaultFilterConfig(FilterMethod::kGda);
+  std::get<GdaParams>(c.params).mag_rejection.dwell_s = -1.0;
+  ExpectErrorContains([&] { MakeFilter(c, 0.01); },
+                      {"filter 'gda' params.mag_rejection: key 'dwell_s'"});
+  for (FilterMethod m : FilterMethods()) {
+    for (FilterPreset p : {FilterPreset::kPaper, FilterPreset::kBroad}) {
+      EXPECT_NO_THROW(MakeFilter(DefaultFilterConfig(m, p), 0.01)) << FilterMethodName(m);
+      std::visit([](const auto& params) { mimu::testing::ExpectNoDuplicateKeys(params); },
+                 DefaultFilterConfig(m, p).params);
+    }
+  }
 }
 
 TEST(FilterMethodTest, NamesMapBothWays) {

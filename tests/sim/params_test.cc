@@ -53,6 +53,7 @@ TEST(SimParamsTest, EveryKeyOfEveryScenarioRoundTripsAndChangesAlone) {
 
 TEST(SimParamsTest, UnknownKeyIsAnErrorNamingItsPathAtEveryLevel) {
   testing::ExpectUnknownKeysRejected<SimParams>("params");
+  testing::ExpectNoDuplicateKeys(SimParams());
 }
 
 TEST(SimParamsTest, OutOfRangeIsAnErrorNamingTheKeyPath) {

@@ -52,6 +52,7 @@ TEST(SmootherParamsTest, EveryKeyRoundTripsAndChangesAlone) {
 
 TEST(SmootherParamsTest, UnknownKeyIsAnErrorNamingItsPathAtEveryLevel) {
   testing::ExpectUnknownKeysRejected<SmootherParams>(kWhere);
+  testing::ExpectNoDuplicateKeys(SmootherParams());
 }
 
 TEST(SmootherParamsTest, KeysReachTheirMembers) {

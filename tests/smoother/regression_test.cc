@@ -55,10 +55,10 @@ TEST(SmootherRegressionTest, RotatingExactLogIsRecoveredExactly) {
   EXPECT_LT(MaxErrorDeg(Smooth(e.log, p).trajectory, e.q), 0.01);
 }
 
-// Rest factors (smoother.cc): rest is detected with |ω| < rest_gyr_threshold = 0.05 rad/s,
-// but a rest interval's relative rotation gets σ = rest_sigma = 2e-4 rad per knot interval, so
-// a motion that starts smoothly (sin fade-in) was partly frozen: 0.25° error on exact data.
-// Rest intervals are now eroded by rest_margin_s at motion onsets.
+// Rest factors (stages.cc DetectRest): rest is detected with |ω| < rest.detection
+// gyr_norm_max_rad_s = 0.05 rad/s, but a rest interval's relative rotation gets σ = rest.sigma =
+// 2e-4 rad per knot interval, so a motion that starts smoothly (sin fade-in) was partly frozen:
+// 0.25° error on exact data. Rest intervals are now eroded by rest.margin_s at motion onsets.
 TEST(SmootherRegressionTest, RestFactorsDoNotFreezeASlowOnset) {
   const ExactLog e = MakeExactLog(25.0, kQ0, Vec3::Zero(), [](double t) -> Vec3 {
     if (t < 12.0 || t > 20.0) return Vec3::Zero();
@@ -69,7 +69,7 @@ TEST(SmootherRegressionTest, RestFactorsDoNotFreezeASlowOnset) {
   EXPECT_LT(MaxErrorDeg(Smooth(e.log, p).trajectory, e.q), 0.05);
 }
 
-// Reference dip (smoother.cc): it was read with the initialisation filter's orientation only;
+// Reference dip (stages.cc): it was read with the initialisation filter's orientation only;
 // on an exact static log with 0.25 °/s gyro bias, Mahony's tilt error leaked into
 // summary.dip_deg (59.887° for a true 60°). It is now re-read with the solved orientation.
 TEST(SmootherRegressionTest, ReferenceDipOfAnExactStaticLogIsExact) {

@@ -49,7 +49,8 @@ constexpr double kSixAxisInclinationDeg = 0.5;
 /// sim/sensors.h GyroParams: bias random walk 1e-4 °/s/√s; its 1σ per-axis excursion over the
 /// 20 min of C is 1e-4 · √1200 °/s = 6.0e-5 rad/s. The smoothed bias must be closer to the
 /// truth than that. (Expected floor: the gyro's 0.01 °/s/√Hz white noise averaged over the
-/// smoother's ~50 s bias window, gyr_noise_density / gyr_bias_random_walk: ≈ 2.5e-5 rad/s.)
+/// smoother's ~50 s bias window, noise.gyr_noise_density / gyroscope.bias_random_walk: ≈
+/// 2.5e-5 rad/s.)
 const double kBiasErrorRadS = 1e-4 * std::sqrt(1200.0) * kDegToRad;
 
 struct SimRun {

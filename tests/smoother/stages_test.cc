@@ -47,6 +47,20 @@ void PrepareUpToPreintegration(const ImuLog& log, internal::Context* c) {
   internal::PreintegrateAll(c);
 }
 
+/// Problem options as Smooth() sets them: the context owns the quaternion manifold.
+ceres::Problem::Options ProblemOptions() {
+  ceres::Problem::Options o;
+  o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  return o;
+}
+
+/// The context after InitMagnetometer, and the first solve's problem built on it.
+void BuildFirstProblem(const ImuLog& log, internal::Context* c, ceres::Problem* problem) {
+  PrepareUpToPreintegration(log, c);
+  internal::InitMagnetometer(c);
+  internal::BuildProblem(c, problem);
+}
+
 TEST(SmootherStagesTest, KnotIndicesKeepTheLastSampleWithoutATinyGap) {
   // 23 samples every 5: the last gap (20 → 22) is 2 ≥ 5/2, so 22 is added.
   EXPECT_EQ(internal::KnotIndices(23, 5), (std::vector<int>{0, 5, 10, 15, 20, 22}));
@@ -194,8 +208,8 @@ TEST(SmootherStagesTest, BuildProblemAddsOneFactorSetPerKnotInterval) {
   SmootherParams p;
   p.magnetometer.delay.fixed_s = 0.0;
   internal::Context c(p);
-  PrepareUpToPreintegration(e.log, &c);
-  internal::InitMagnetometer(&c);
+  ceres::Problem problem(ProblemOptions());
+  BuildFirstProblem(e.log, &c, &problem);
   int rest_intervals = 0;
   for (int i = 0; i < c.ni; ++i) {
     bool all = true;
@@ -203,10 +217,6 @@ TEST(SmootherStagesTest, BuildProblemAddsOneFactorSetPerKnotInterval) {
     rest_intervals += all;
   }
   ASSERT_GT(rest_intervals, 0);
-  ceres::Problem::Options popts;
-  popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(popts);
-  internal::BuildProblem(&c, &problem);
   // Per interval: gyro, velocity, velocity prior, heading (no knot disturbed); per rest
   // interval a rest factor; bias prior and random walks.
   EXPECT_EQ(problem.NumResidualBlocks(), 4 * c.ni + rest_intervals + 1 + (c.nseg - 1));
@@ -216,10 +226,8 @@ TEST(SmootherStagesTest, BuildProblemAddsOneFactorSetPerKnotInterval) {
   SmootherParams six = p;
   six.magnetometer.mode = MagMode::kOff;
   internal::Context c6(six);
-  PrepareUpToPreintegration(e.log, &c6);
-  internal::InitMagnetometer(&c6);
-  ceres::Problem problem6(popts);
-  internal::BuildProblem(&c6, &problem6);
+  ceres::Problem problem6(ProblemOptions());
+  BuildFirstProblem(e.log, &c6, &problem6);
   EXPECT_EQ(problem6.NumResidualBlocks(), 3 * c6.ni + rest_intervals + 1 + (c6.nseg - 1) + 1);
 }
 
@@ -233,12 +241,8 @@ TEST(SmootherStagesTest, SolveAndDetectFlagAFieldChangeAndKeepTheRest) {
   SmootherParams p;
   p.magnetometer.delay.fixed_s = 0.0;
   internal::Context c(p);
-  PrepareUpToPreintegration(e.log, &c);
-  internal::InitMagnetometer(&c);
-  ceres::Problem::Options popts;
-  popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(popts);
-  internal::BuildProblem(&c, &problem);
+  ceres::Problem problem(ProblemOptions());
+  BuildFirstProblem(e.log, &c, &problem);
   internal::SolveProblem(0, &c, &problem);
   ASSERT_TRUE(c.last.IsSolutionUsable());
   EXPECT_GT(c.iterations, 0);
@@ -247,6 +251,29 @@ TEST(SmootherStagesTest, SolveAndDetectFlagAFieldChangeAndKeepTheRest) {
     const double t = c.knot_t[i];
     if (t >= 12.1 && t < 15.9) EXPECT_TRUE(c.mag_bad[i]) << t;
     if (t < 10.0 || t > 18.0) EXPECT_FALSE(c.mag_bad[i]) << t;
+  }
+}
+
+TEST(SmootherStagesTest, AutoCoverageSwitchesTheHardIronOnAfterTheFirstSolve) {
+  // The tumbling log covers the sphere of field directions (coverage near 1/3): the
+  // auto_coverage policy switches the joint hard iron on after the first solve when the
+  // coverage reaches min_coverage, and leaves it off when it does not.
+  const ExactLog e = Tumbling(30.0);
+  for (const double min_coverage : {0.01, 0.9}) {
+    SmootherParams p;
+    p.magnetometer.delay.fixed_s = 0.0;
+    p.magnetometer.hard_iron.policy = HardIronPolicy::kAutoCoverage;
+    p.magnetometer.hard_iron.min_coverage = min_coverage;
+    internal::Context c(p);
+    ceres::Problem problem(ProblemOptions());
+    BuildFirstProblem(e.log, &c, &problem);
+    EXPECT_FALSE(c.hard_iron_on);  // decided after the first solve, not before
+    internal::SolveProblem(0, &c, &problem);
+    ASSERT_TRUE(c.last.IsSolutionUsable());
+    internal::DetectDisturbances(0, &c);
+    EXPECT_GT(c.mag_coverage, 0.1);
+    EXPECT_LT(c.mag_coverage, 1.0 / 3.0 + 1e-9);
+    EXPECT_EQ(c.hard_iron_on, min_coverage < c.mag_coverage) << min_coverage;
   }
 }
 
