@@ -1,6 +1,10 @@
 # mimu_calib: calibration and IMU <-> mocap alignment (sources listed explicitly, no globs).
+# The Ceres residuals of the magnetometer fit are instantiated in mag_ellipsoid.cc only.
 add_library(mimu_calib
+  calibrate.cc
+  gyro_bias.cc
+  mag_ellipsoid.cc
   mag_sphere.cc
   time_offset.cc
 )
-target_link_libraries(mimu_calib PUBLIC mimu_core)
+target_link_libraries(mimu_calib PUBLIC mimu_core Ceres::ceres)

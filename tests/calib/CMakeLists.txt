@@ -1,6 +1,7 @@
 # Calibration and IMU <-> mocap alignment on hand-made and simulated logs.
 mimu_add_test(calib_tests
   SOURCES
+    calibrate_test.cc
     mag_sphere_test.cc
     time_offset_test.cc
-  LIBS mimu_calib)
+  LIBS mimu_calib mimu_sim)

@@ -1,0 +1,31 @@
+#include "calib/calibrate.h"
+
+#include "core/error.h"
+
+namespace mimu::calib {
+
+CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& options,
+                                   const CalibrateParams& params) {
+  raw.Validate("calibrate");
+  if (!options.magnetometer && !options.gyroscope) {
+    throw Error("calibrate: nothing to estimate (both the magnetometer and the gyroscope are off)");
+  }
+  CalibrationResult out;
+  // The gyro first: it is cheap, and its refusal should not wait for the magnetometer fit.
+  if (options.gyroscope) {
+    out.gyro = EstimateGyroBias(raw, params.static_detection);
+    out.calibration.gyr_bias = out.gyro->bias;
+  }
+  if (options.magnetometer) {
+    out.mag = FitMagnetometer(raw, options.mag_fit, params.magnetometer);
+    Calibration& c = out.calibration;
+    c.mag_hard_iron = out.mag->hard_iron;
+    c.mag_soft_iron = out.mag->soft_iron;
+    c.q_imu_mag = out.mag->q_imu_mag;
+    c.field_magnitude = out.mag->field_magnitude;
+    c.dip_deg = out.mag->dip_known ? out.mag->dip_deg : 0.0;
+  }
+  return out;
+}
+
+}  // namespace mimu::calib

@@ -1,0 +1,51 @@
+// Calibration from a log (`mimu calibrate`): the magnetometer fit (mag_ellipsoid.h) and the
+// gyroscope bias (gyro_bias.h) together, as one Calibration (core/types.h) with diagnostics.
+// Accelerometer and gyroscope scale are not estimated (identity in the result).
+#ifndef MIMU_CALIB_CALIBRATE_H_
+#define MIMU_CALIB_CALIBRATE_H_
+
+#include <optional>
+
+#include "calib/gyro_bias.h"
+#include "calib/mag_ellipsoid.h"
+#include "core/params.h"
+#include "core/signal.h"
+#include "core/types.h"
+
+namespace mimu::calib {
+
+/// The calibration tool's parameters (JSON via `mimu calibrate --params`, read strictly).
+struct CalibrateParams {
+  MagFitParams magnetometer;
+  /// Rest detection for the gyro bias (core/signal.h; its defaults: Fan et al. 2018 Eq. 12).
+  StaticDetectionParams static_detection;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Section("magnetometer", &magnetometer);
+    v.Section("static_detection", &static_detection);
+  }
+};
+
+/// What to estimate (the command line's choices, not tuning).
+struct CalibrateOptions {
+  MagFitType mag_fit = MagFitType::kAuto;
+  bool magnetometer = true;  ///< false: --no-mag
+  bool gyroscope = true;     ///< false: --no-gyro
+};
+
+struct CalibrationResult {
+  Calibration calibration;          ///< the correction; identity/zero where not estimated
+  std::optional<MagFit> mag;        ///< when the magnetometer was fitted
+  std::optional<GyroBiasEstimate> gyro;  ///< when the gyro bias was estimated
+};
+
+/// Throws mimu::Error (the refusal of the part that failed, see FitMagnetometer and
+/// EstimateGyroBias) when something asked for cannot be determined; also when nothing is
+/// asked for. `raw` is validated first.
+CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& options,
+                                   const CalibrateParams& params = {});
+
+}  // namespace mimu::calib
+
+#endif  // MIMU_CALIB_CALIBRATE_H_

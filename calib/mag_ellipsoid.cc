@@ -1,0 +1,543 @@
+// The magnetometer fit (mag_ellipsoid.h). The only translation unit that instantiates its Ceres
+// residuals (autodiff compiles slowly).
+#include "calib/mag_ellipsoid.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "calib/mag_sphere.h"
+#include "core/conventions.h"
+#include "core/error.h"
+#include "core/signal.h"
+
+namespace mimu::calib {
+namespace {
+
+/// A from the 5 free entries of a symmetric matrix with trace 3: d = (a22, a33), o = (a12,
+/// a13, a23), a11 = 3 − a22 − a33.
+template <class T>
+Eigen::Matrix<T, 3, 3> SoftIron(const T* d, const T* o) {
+  Eigen::Matrix<T, 3, 3> A;
+  A << T(3.0) - d[0] - d[1], o[0], o[1], o[0], d[0], o[2], o[1], o[2], d[1];
+  return A;
+}
+
+/// Norm residual (Eq. of the ellipsoid): r = (|A (m − b)| − F) / F₀, relative to the fixed
+/// start F₀ so that it is dimensionless like the dip residual. Blocks: b (3), diag (2),
+/// off-diagonal (3), F (1).
+struct NormResidual {
+  NormResidual(const Vec3& m, double inv_f0) : m_(m), inv_f0_(inv_f0) {}
+  template <class T>
+  bool operator()(const T* b, const T* d, const T* o, const T* F, T* r) const {
+    const Eigen::Matrix<T, 3, 1> v = m_.cast<T>() - Eigen::Map<const Eigen::Matrix<T, 3, 1>>(b);
+    const Eigen::Matrix<T, 3, 1> w = SoftIron(d, o) * v;
+    r[0] = (sqrt(w.squaredNorm()) - F[0]) * T(inv_f0_);
+    return true;
+  }
+  static ceres::CostFunction* Create(const Vec3& m, double inv_f0) {
+    return new ceres::AutoDiffCostFunction<NormResidual, 1, 3, 2, 3, 1>(
+        new NormResidual(m, inv_f0));
+  }
+  const Vec3 m_;
+  const double inv_f0_;
+};
+
+/// Inclination residual (Kok & Schön 2016, Eq. 9): with â the accelerometer's unit up
+/// direction (IMU frame) at a still or slow sample, the calibrated field R A (m − b) makes the
+/// angle 90° + dip with it: r = âᵀ R A (m − b) / |A (m − b)| + sin(dip). R = Exp(ρ) maps
+/// magnetometer axes into IMU axes. Blocks: b, diag, off-diagonal, ρ (3), dip (1, rad).
+struct DipResidual {
+  DipResidual(const Vec3& up, const Vec3& m) : up_(up), m_(m) {}
+  template <class T>
+  bool operator()(const T* b, const T* d, const T* o, const T* rho, const T* dip, T* r) const {
+    const Eigen::Matrix<T, 3, 1> v = m_.cast<T>() - Eigen::Map<const Eigen::Matrix<T, 3, 1>>(b);
+    const Eigen::Matrix<T, 3, 1> w = SoftIron(d, o) * v;
+    T rw[3];
+    ceres::AngleAxisRotatePoint(rho, w.data(), rw);
+    r[0] = (T(up_.x()) * rw[0] + T(up_.y()) * rw[1] + T(up_.z()) * rw[2]) / sqrt(w.squaredNorm()) +
+           sin(dip[0]);
+    return true;
+  }
+  static ceres::CostFunction* Create(const Vec3& up, const Vec3& m) {
+    return new ceres::AutoDiffCostFunction<DipResidual, 1, 3, 2, 3, 3, 1>(new DipResidual(up, m));
+  }
+  const Vec3 up_;
+  const Vec3 m_;
+};
+
+Mat3 SqrtSpd(const Mat3& M) {
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(M);
+  return eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
+         eig.eigenvectors().transpose();
+}
+
+/// Points centred on their mean and scaled to unit rms distance, for conditioning.
+void Normalise(const std::vector<Vec3>& pts, std::vector<Vec3>* out, Vec3* mean, double* s) {
+  *mean = Vec3::Zero();
+  for (const Vec3& p : pts) *mean += p;
+  *mean /= static_cast<double>(pts.size());
+  double ss = 0.0;
+  for (const Vec3& p : pts) ss += (p - *mean).squaredNorm();
+  *s = std::sqrt(ss / static_cast<double>(pts.size()));
+  out->clear();
+  for (const Vec3& p : pts) out->push_back((p - *mean) / *s);
+}
+
+/// From the quadric xᵀQx + 2uᵀx + d = 0 (normalised coordinates) to b, A (trace 3), F.
+bool QuadricToEllipsoid(const Mat3& Q_in, const Vec3& u_in, double d_in, Vec3* c, Mat3* A,
+                        double* F) {
+  Mat3 Q = Q_in;
+  Vec3 u = u_in;
+  double d = d_in;
+  if (Q.trace() < 0.0) {
+    Q = -Q;
+    u = -u;
+    d = -d;
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(Q);
+  if (!(eig.eigenvalues()(0) > 0.0)) return false;
+  *c = -Q.ldlt().solve(u);
+  const double k = c->dot(Q * *c) - d;
+  if (!(k > 0.0)) return false;
+  const Mat3 S = SqrtSpd(Q / k);  // |S (x − c)| = 1
+  const double t = S.trace();
+  *A = 3.0 * S / t;
+  *F = 3.0 / t;
+  return A->allFinite() && std::isfinite(*F);
+}
+
+/// Axis-aligned algebraic fit a x² + b y² + c z² + 2p x + 2q y + 2r z = 1.
+bool FitDiagonalAlgebraic(const std::vector<Vec3>& points, Vec3* b, Mat3* A, double* F) {
+  if (points.size() < 10) return false;
+  std::vector<Vec3> pts;
+  Vec3 mean;
+  double s = 1.0;
+  Normalise(points, &pts, &mean, &s);
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  Mat6 N = Mat6::Zero();
+  Vec6 rhs = Vec6::Zero();
+  for (const Vec3& p : pts) {
+    Vec6 row;
+    row << p.x() * p.x(), p.y() * p.y(), p.z() * p.z(), 2 * p.x(), 2 * p.y(), 2 * p.z();
+    N += row * row.transpose();
+    rhs += row;
+  }
+  const Eigen::LDLT<Mat6> ldlt(N);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-12)) return false;
+  const Vec6 x = ldlt.solve(rhs);
+  Vec3 c;
+  if (!QuadricToEllipsoid(x.head<3>().asDiagonal(), x.tail<3>(), -1.0, &c, A, F)) return false;
+  *b = mean + s * c;
+  *F *= s;
+  return true;
+}
+
+/// The rotation axes' scatter of the moving samples: second eigenvalue (of three summing to
+/// 1) of Σ ω ωᵀ / Σ |ω|², or 1 when fewer than 10 samples move.
+double SecondRotationAxis(const ImuLog& log, double moving_min) {
+  Mat3 S = Mat3::Zero();
+  int n = 0;
+  for (int i = 0; i < log.size(); ++i) {
+    const Vec3 w = log.gyr.row(i).transpose();
+    if (w.norm() <= moving_min) continue;
+    S += w * w.transpose();
+    ++n;
+  }
+  if (n < 10) return 1.0;
+  S /= S.trace();
+  return Eigen::SelfAdjointEigenSolver<Mat3>(S).eigenvalues()(1);
+}
+
+struct Spread {
+  double mean = 0.0, std = 0.0;
+};
+Spread MeanStd(const std::vector<double>& x) {
+  Spread s;
+  if (x.empty()) return s;
+  for (double v : x) s.mean += v;
+  s.mean /= static_cast<double>(x.size());
+  for (double v : x) s.std += (v - s.mean) * (v - s.mean);
+  s.std = std::sqrt(s.std / static_cast<double>(x.size()));
+  return s;
+}
+
+/// Per-sample dip (deg) of field readings `m` against up directions `up`.
+std::vector<double> Dips(const std::vector<Vec3>& up, const std::vector<Vec3>& m) {
+  std::vector<double> out;
+  for (size_t i = 0; i < up.size(); ++i) {
+    out.push_back(std::asin(std::clamp(-up[i].dot(m[i].normalized()), -1.0, 1.0)) * kRadToDeg);
+  }
+  return out;
+}
+
+double MinCoverage(MagFitType t, const MagFitParams& p) {
+  switch (t) {
+    case MagFitType::kIdentity:
+      return p.min_coverage_identity;
+    case MagFitType::kDiagonal:
+      return p.min_coverage_diagonal;
+    default:
+      return p.min_coverage_symmetric;
+  }
+}
+
+[[noreturn]] void Refuse(MagFitType t, const std::string& why) {
+  throw Error(std::string("magnetometer fit '") + MagFitTypeName(t) + "' refused: " + why);
+}
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+io::Choices<MagFitType> MagFitTypeChoices() {
+  return {{"identity", MagFitType::kIdentity},
+          {"diagonal", MagFitType::kDiagonal},
+          {"symmetric", MagFitType::kSymmetric},
+          {"full", MagFitType::kFull},
+          {"auto", MagFitType::kAuto}};
+}
+
+const char* MagFitTypeName(MagFitType type) {
+  for (const auto& c : MagFitTypeChoices()) {
+    if (c.second == type) return c.first;
+  }
+  return "?";
+}
+
+bool FitEllipsoidAlgebraic(const std::vector<Vec3>& points, Vec3* b, Mat3* A, double* F) {
+  if (points.size() < 10) return false;
+  std::vector<Vec3> pts;
+  Vec3 mean;
+  double s = 1.0;
+  Normalise(points, &pts, &mean, &s);
+  // Design rows [x², y², z², 2yz, 2xz, 2xy, 2x, 2y, 2z, 1] of the quadric
+  // a x² + b y² + c z² + 2f yz + 2g xz + 2h xy + 2p x + 2q y + 2r z + d = 0.
+  using Mat10 = Eigen::Matrix<double, 10, 10>;
+  using Vec10 = Eigen::Matrix<double, 10, 1>;
+  Mat10 S = Mat10::Zero();
+  for (const Vec3& p : pts) {
+    const double x = p.x(), y = p.y(), z = p.z();
+    Vec10 row;
+    row << x * x, y * y, z * z, 2 * y * z, 2 * x * z, 2 * x * y, 2 * x, 2 * y, 2 * z, 1.0;
+    S += row * row.transpose();
+  }
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  const Mat6 S11 = S.topLeftCorner<6, 6>();
+  const Eigen::Matrix<double, 6, 4> S12 = S.topRightCorner<6, 4>();
+  const Eigen::Matrix4d S22 = S.bottomRightCorner<4, 4>();
+  const Eigen::LDLT<Eigen::Matrix4d> s22(S22);
+  if (s22.info() != Eigen::Success || !(s22.rcond() > 1e-14)) return false;
+  const Mat6 M = S11 - S12 * s22.solve(S12.transpose());
+  // The constraint 4J − I² = v1ᵀ C1 v1 with v1 = [a b c f g h] (Li & Griffiths 2004, Eq. 9,
+  // k = 4).
+  Mat6 C1 = Mat6::Zero();
+  C1.topLeftCorner<3, 3>() << -1, 1, 1, 1, -1, 1, 1, 1, -1;
+  C1.bottomRightCorner<3, 3>() = -4.0 * Mat3::Identity();
+  const Eigen::EigenSolver<Mat6> eig(C1.inverse() * M);
+  // The eigenvector of the one positive eigenvalue is the ellipsoid (their Theorem 1).
+  int best = -1;
+  for (int i = 0; i < 6; ++i) {
+    const double re = eig.eigenvalues()(i).real();
+    if (std::abs(eig.eigenvalues()(i).imag()) < 1e-9 * (1.0 + std::abs(re)) && re > 0.0 &&
+        (best < 0 || re > eig.eigenvalues()(best).real())) {
+      best = i;
+    }
+  }
+  if (best < 0) return false;
+  const Eigen::Matrix<double, 6, 1> v1 = eig.eigenvectors().col(best).real();
+  const Eigen::Vector4d v2 = -s22.solve(S12.transpose() * v1);
+  Mat3 Q;
+  Q << v1(0), v1(5), v1(4), v1(5), v1(1), v1(3), v1(4), v1(3), v1(2);
+  Vec3 c;
+  if (!QuadricToEllipsoid(Q, v2.head<3>(), v2(3), &c, A, F)) return false;
+  *b = mean + s * c;
+  *F *= s;
+  return true;
+}
+
+MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
+  io::CheckParams(p, "magnetometer fit params");
+  MagFit fit;
+  if (!raw.has_mag()) Refuse(type, "the log has no magnetometer");
+  // Finite readings, strided to max_samples.
+  std::vector<int> finite;
+  for (int i = 0; i < raw.size(); ++i) {
+    if (raw.mag.row(i).allFinite()) finite.push_back(i);
+  }
+  fit.samples = static_cast<int>(finite.size());
+  if (fit.samples < p.min_samples) {
+    Refuse(type, "too few samples (" + std::to_string(fit.samples) + " finite readings, " +
+                     std::to_string(p.min_samples) + " needed)");
+  }
+  const int stride = (fit.samples + p.max_samples - 1) / p.max_samples;
+  std::vector<Vec3> pts;
+  for (size_t k = 0; k < finite.size(); k += stride) pts.push_back(raw.mag.row(finite[k]));
+  fit.samples_used = static_cast<int>(pts.size());
+
+  fit.second_axis = SecondRotationAxis(raw, p.slow_gyr_max_rad_s);
+  if (fit.second_axis < p.min_second_axis) {
+    Refuse(type, "rotation about one axis only (second rotation axis carries " +
+                     Fixed(100.0 * fit.second_axis, 2) + " % of the motion, " +
+                     Fixed(100.0 * p.min_second_axis, 2) +
+                     " % needed): turn the sensor about a second axis");
+  }
+
+  // Still or slow samples: up direction and reading.
+  std::vector<int> slow;
+  std::vector<double> acc_norms;
+  for (int i = 0; i < raw.size(); ++i) {
+    if (raw.mag.row(i).allFinite() && raw.gyr.row(i).norm() < p.slow_gyr_max_rad_s) {
+      slow.push_back(i);
+      acc_norms.push_back(raw.acc.row(i).norm());
+    }
+  }
+  std::vector<Vec3> up, m_up;
+  if (!slow.empty()) {
+    const double med = Median(acc_norms);
+    std::vector<int> kept;
+    for (size_t k = 0; k < slow.size(); ++k) {
+      if (std::abs(acc_norms[k] - med) <= p.acc_norm_tolerance) kept.push_back(slow[k]);
+    }
+    const int dstride =
+        std::max<int>(1, (static_cast<int>(kept.size()) + p.max_samples - 1) / p.max_samples);
+    for (size_t k = 0; k < kept.size(); k += dstride) {
+      up.push_back(raw.acc.row(kept[k]).transpose().normalized());
+      m_up.push_back(raw.mag.row(kept[k]));
+    }
+  }
+  fit.gravity_coverage = DirectionCoverage(up);
+
+  // Coverage of the raw readings about the sphere's centre, for the choice of "auto".
+  SphereFitParams sp;
+  sp.min_coverage = p.min_coverage_identity;
+  const SphereFit sphere = FitSphere(pts, sp);
+  const bool full_possible = static_cast<int>(up.size()) >= p.min_dip_samples &&
+                             fit.gravity_coverage >= p.min_gravity_coverage;
+  if (type == MagFitType::kAuto) {
+    const double cov = sphere.coverage;
+    if (cov >= p.min_coverage_symmetric) {
+      type = full_possible ? MagFitType::kFull : MagFitType::kSymmetric;
+    } else if (cov >= p.min_coverage_diagonal) {
+      type = MagFitType::kDiagonal;
+    } else {
+      type = MagFitType::kIdentity;
+    }
+  }
+  fit.type = type;
+  if (type == MagFitType::kFull && !full_possible) {
+    if (static_cast<int>(up.size()) < p.min_dip_samples) {
+      Refuse(type, "too few still or slow samples for the rotation and dip (" +
+                       std::to_string(up.size()) + ", " + std::to_string(p.min_dip_samples) +
+                       " needed)");
+    }
+    Refuse(type, "the still samples' attitudes are too alike to fix the rotation (gravity "
+                 "coverage " + Fixed(fit.gravity_coverage, 3) + ", " +
+                     Fixed(p.min_gravity_coverage, 3) + " needed): hold it in several tilts");
+  }
+
+  // Algebraic start.
+  Vec3 b = sphere.center;
+  Mat3 A = Mat3::Identity();
+  double F = sphere.radius;
+  bool started = sphere.radius > 0.0;
+  if (type == MagFitType::kDiagonal) {
+    started = FitDiagonalAlgebraic(pts, &b, &A, &F);
+  } else if (type == MagFitType::kSymmetric || type == MagFitType::kFull) {
+    started = FitEllipsoidAlgebraic(pts, &b, &A, &F);
+  }
+  if (!started || !(F > 0.0)) {
+    Refuse(type, "no ellipsoid fits the readings (algebraic start failed): too few distinct "
+                 "orientations");
+  }
+
+  // Ceres refinement.
+  double d[2] = {A(1, 1), A(2, 2)};
+  double o[3] = {A(0, 1), A(0, 2), A(1, 2)};
+  double rho[3] = {0.0, 0.0, 0.0};
+  double dip = 0.0;
+  const double f0 = F;
+  if (type == MagFitType::kFull) {
+    // Start of the dip: the mean at the still samples with the start calibration, R = I.
+    std::vector<Vec3> mc;
+    for (const Vec3& m : m_up) mc.push_back(A * (m - b));
+    dip = MeanStd(Dips(up, mc)).mean * kDegToRad;
+  }
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  for (const Vec3& m : pts) {
+    problem.AddResidualBlock(NormResidual::Create(m, 1.0 / f0),
+                             new ceres::CauchyLoss(p.norm_loss_scale), b.data(), d, o, &F);
+  }
+  if (type == MagFitType::kFull) {
+    for (size_t k = 0; k < up.size(); ++k) {
+      problem.AddResidualBlock(DipResidual::Create(up[k], m_up[k]),
+                               new ceres::CauchyLoss(p.dip_loss_scale), b.data(), d, o, rho,
+                               &dip);
+    }
+    fit.dip_samples = static_cast<int>(up.size());
+  }
+  std::vector<double*> free_blocks = {b.data()};
+  if (type == MagFitType::kIdentity) {
+    problem.SetParameterBlockConstant(d);
+    problem.SetParameterBlockConstant(o);
+  } else if (type == MagFitType::kDiagonal) {
+    problem.SetParameterBlockConstant(o);
+    free_blocks.push_back(d);
+  } else {
+    free_blocks.push_back(d);
+    free_blocks.push_back(o);
+  }
+  free_blocks.push_back(&F);
+  if (type == MagFitType::kFull) {
+    free_blocks.push_back(rho);
+    free_blocks.push_back(&dip);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = p.max_iterations;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  fit.ceres_brief_report = summary.BriefReport();
+  if (!summary.IsSolutionUsable() || !(F > 0.0)) {
+    Refuse(type, "the refinement did not converge (" + summary.message + ")");
+  }
+  A = SoftIron(d, o);
+  if (A.trace() * 0.0 != 0.0 || !A.allFinite()) Refuse(type, "the refinement diverged");
+
+  // Standard errors from J'J, each residual group scaled by its own residual variance.
+  {
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = free_blocks;
+    std::vector<double> res;
+    ceres::CRSMatrix J;
+    problem.Evaluate(eo, nullptr, &res, nullptr, &J);
+    const int n_norm = static_cast<int>(pts.size());
+    const int np = J.num_cols;
+    double ss[2] = {0.0, 0.0};
+    for (size_t r = 0; r < res.size(); ++r) ss[r < static_cast<size_t>(n_norm) ? 0 : 1] += res[r] * res[r];
+    const int n_dip = static_cast<int>(res.size()) - n_norm;
+    const double var[2] = {ss[0] / std::max(1, n_norm - np), ss[1] / std::max(1, n_dip - 4)};
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(np, np);
+    Eigen::VectorXd row(np);
+    for (int r = 0; r < J.num_rows; ++r) {
+      row.setZero();
+      for (int k = J.rows[r]; k < J.rows[r + 1]; ++k) row(J.cols[k]) = J.values[k];
+      const double w = var[r < n_norm ? 0 : 1];
+      if (w > 0.0) H += row * row.transpose() / w;
+    }
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(H);
+    if (lu.isInvertible()) {
+      const Eigen::MatrixXd C = lu.inverse();
+      int col = 0;
+      for (int i = 0; i < 3; ++i) fit.hard_iron_std(i) = std::sqrt(C(i, i));
+      col = 3;
+      if (type != MagFitType::kIdentity) {
+        const double v22 = C(col, col), v33 = C(col + 1, col + 1), c23 = C(col, col + 1);
+        fit.soft_iron_std(1, 1) = std::sqrt(v22);
+        fit.soft_iron_std(2, 2) = std::sqrt(v33);
+        fit.soft_iron_std(0, 0) = std::sqrt(std::max(0.0, v22 + v33 + 2.0 * c23));
+        col += 2;
+        if (type != MagFitType::kDiagonal) {
+          const double s12 = std::sqrt(C(col, col)), s13 = std::sqrt(C(col + 1, col + 1)),
+                       s23 = std::sqrt(C(col + 2, col + 2));
+          fit.soft_iron_std(0, 1) = fit.soft_iron_std(1, 0) = s12;
+          fit.soft_iron_std(0, 2) = fit.soft_iron_std(2, 0) = s13;
+          fit.soft_iron_std(1, 2) = fit.soft_iron_std(2, 1) = s23;
+          col += 3;
+        }
+      }
+      fit.field_magnitude_std = std::sqrt(C(col, col));
+      ++col;
+      if (type == MagFitType::kFull) {
+        for (int i = 0; i < 3; ++i) fit.rotation_std_deg(i) = std::sqrt(C(col + i, col + i)) * kRadToDeg;
+        fit.dip_std_deg = std::sqrt(C(col + 3, col + 3)) * kRadToDeg;
+      }
+    }
+  }
+
+  fit.hard_iron = b;
+  fit.soft_iron = A;
+  fit.field_magnitude = F;
+  if (type == MagFitType::kFull) {
+    fit.q_imu_mag = QuatExp(Vec3(rho[0], rho[1], rho[2]));
+    fit.dip_deg = dip * kRadToDeg;
+    fit.dip_known = true;
+  }
+
+  // Diagnostics on the used readings.
+  std::vector<double> before, after;
+  std::vector<Vec3> dirs;
+  double ss = 0.0;
+  int down = 0;
+  for (const Vec3& m : pts) {
+    before.push_back(m.norm());
+    const Vec3 w = A * (m - b);
+    after.push_back(w.norm());
+    dirs.push_back(w.normalized());
+    const double r = (w.norm() - F) / F;
+    ss += r * r;
+    down += std::abs(r) > p.norm_loss_scale ? 1 : 0;
+  }
+  const Spread sb = MeanStd(before), sa = MeanStd(after);
+  fit.norm_spread_before = sb.std / sb.mean;
+  fit.norm_spread_after = sa.std / sa.mean;
+  fit.residual_rms = std::sqrt(ss / static_cast<double>(pts.size()));
+  fit.downweighted_fraction = static_cast<double>(down) / static_cast<double>(pts.size());
+  fit.coverage = DirectionCoverage(dirs);
+  if (!up.empty()) {
+    const Mat3 M = QuatToMatrix(fit.q_imu_mag) * A;
+    std::vector<Vec3> mc;
+    for (const Vec3& m : m_up) mc.push_back(M * (m - b));
+    const std::vector<double> dips_after = Dips(up, mc);
+    fit.dip_spread_before_deg = MeanStd(Dips(up, m_up)).std;
+    fit.dip_spread_after_deg = MeanStd(dips_after).std;
+    if (type != MagFitType::kFull) {
+      fit.dip_deg = Median(dips_after);
+      fit.dip_known = true;
+    }
+  }
+
+  const double need = MinCoverage(type, p);
+  if (fit.coverage < need) {
+    Refuse(type, "direction coverage " + Fixed(fit.coverage, 3) + " is below the " +
+                     Fixed(need, 3) + " this fit type needs: turn the sensor through more "
+                     "orientations");
+  }
+  if (fit.coverage < p.weak_coverage_factor * need) {
+    fit.warnings.push_back("direction coverage " + Fixed(fit.coverage, 3) +
+                           " is close to the minimum " + Fixed(need, 3) +
+                           ": the fit is weakly determined");
+  }
+  const Eigen::JacobiSVD<Mat3> svd(A);
+  fit.condition = svd.singularValues()(0) / svd.singularValues()(2);
+  if (!(fit.condition <= p.max_condition)) {
+    Refuse(type, "the soft iron A is near-singular (condition number " +
+                     Fixed(fit.condition, 1) + ", at most " + Fixed(p.max_condition, 1) +
+                     " allowed)");
+  }
+  if (fit.downweighted_fraction > 0.3) {
+    fit.warnings.push_back(Fixed(100.0 * fit.downweighted_fraction, 1) +
+                           " % of the readings were down-weighted: much of the log may be "
+                           "magnetically disturbed");
+  }
+  return fit;
+}
+
+}  // namespace mimu::calib
