@@ -1,6 +1,7 @@
 # mimu_calib: calibration and IMU <-> mocap alignment (sources listed explicitly, no globs).
 # The Ceres residuals of the magnetometer fit are instantiated in mag_ellipsoid.cc only.
 add_library(mimu_calib
+  acc_static.cc
   calibrate.cc
   gyro_bias.cc
   mag_ellipsoid.cc

@@ -13,11 +13,22 @@ CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& op
   CalibrationResult out;
   // The gyro first: it is cheap, and its refusal should not wait for the magnetometer fit.
   if (options.gyroscope) {
-    out.gyro = EstimateGyroBias(raw, params.static_detection);
+    out.gyro = EstimateGyroBias(raw, params.gyroscope);
     out.calibration.gyr_bias = out.gyro->bias;
   }
+  if (options.accelerometer) {
+    out.acc = FitAccelerometerStatic(raw, params.gyroscope.detection, params.accelerometer);
+    if (out.acc->ok) {
+      out.calibration.acc_bias = out.acc->bias;
+      out.calibration.acc_scale = out.acc->scale;
+    }
+  }
   if (options.magnetometer) {
-    out.mag = FitMagnetometer(raw, options.mag_fit, params.magnetometer);
+    // The dip residuals' up directions from the calibrated accelerometer.
+    ImuLog log = raw;
+    log.acc = (raw.acc.rowwise() - out.calibration.acc_bias.transpose()) *
+              out.calibration.acc_scale.transpose();
+    out.mag = FitMagnetometer(log, options.mag_fit, params.magnetometer);
     Calibration& c = out.calibration;
     c.mag_hard_iron = out.mag->hard_iron;
     c.mag_soft_iron = out.mag->soft_iron;

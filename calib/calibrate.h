@@ -1,11 +1,14 @@
 // Calibration from a log (`mimu calibrate`): the magnetometer fit (mag_ellipsoid.h) and the
 // gyroscope bias (gyro_bias.h) together, as one Calibration (core/types.h) with diagnostics.
-// Accelerometer and gyroscope scale are not estimated (identity in the result).
+// The accelerometer's bias and symmetric scale come from the static poses when the log has enough
+// of them (acc_static.h); they then also correct the up directions of the magnetometer's dip
+// residuals. The gyroscope scale is not estimated (identity in the result).
 #ifndef MIMU_CALIB_CALIBRATE_H_
 #define MIMU_CALIB_CALIBRATE_H_
 
 #include <optional>
 
+#include "calib/acc_static.h"
 #include "calib/gyro_bias.h"
 #include "calib/mag_ellipsoid.h"
 #include "core/params.h"
@@ -17,13 +20,14 @@ namespace mimu::calib {
 /// The calibration tool's parameters (JSON via `mimu calibrate --params`, read strictly).
 struct CalibrateParams {
   MagFitParams magnetometer;
-  /// Rest detection for the gyro bias (core/signal.h; its defaults: Fan et al. 2018 Eq. 12).
-  StaticDetectionParams static_detection;
+  GyroBiasParams gyroscope;
+  AccStaticParams accelerometer;
 
   template <class V>
   void Visit(V& v) {
     v.Section("magnetometer", &magnetometer);
-    v.Section("static_detection", &static_detection);
+    v.Section("gyroscope", &gyroscope);
+    v.Section("accelerometer", &accelerometer);
   }
 };
 
@@ -32,12 +36,14 @@ struct CalibrateOptions {
   MagFitType mag_fit = MagFitType::kAuto;
   bool magnetometer = true;  ///< false: --no-mag
   bool gyroscope = true;     ///< false: --no-gyro
+  bool accelerometer = true;  ///< false: --no-acc (else fitted when the static poses allow)
 };
 
 struct CalibrationResult {
   Calibration calibration;          ///< the correction; identity/zero where not estimated
   std::optional<MagFit> mag;        ///< when the magnetometer was fitted
   std::optional<GyroBiasEstimate> gyro;  ///< when the gyro bias was estimated
+  std::optional<AccStaticFit> acc;       ///< when tried (acc->ok: applied)
 };
 
 /// Throws mimu::Error (the refusal of the part that failed, see FitMagnetometer and

@@ -8,11 +8,16 @@
 
 namespace mimu::calib {
 
-GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const StaticDetectionParams& detection) {
+GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const GyroBiasParams& params) {
+  io::CheckParams(params, "gyroscope bias params");
+  const StaticDetectionParams& detection = params.detection;
   const std::vector<SampleInterval> found = DetectStaticIntervals(raw, detection);
   GyroBiasEstimate est;
-  for (const SampleInterval& s : found) {
-    if (s.size() < 2) continue;
+  const int trim = raw.size() >= 2 ? static_cast<int>(std::lround(params.edge_trim_s / raw.MeanDt())) : 0;
+  for (SampleInterval s : found) {
+    s.begin += trim;
+    s.end -= trim;
+    if (s.size() < 10) continue;
     GyroBiasInterval iv;
     iv.t_begin = raw.t[s.begin];
     iv.t_end = raw.t[s.end - 1];
@@ -28,7 +33,8 @@ GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const StaticDetectionParams
     std::ostringstream os;
     os << "gyroscope bias refused: no static interval (the log never rests for "
        << detection.min_duration_s << " s with the gyro below "
-       << detection.gyr_norm_max_rad_s * kRadToDeg << " deg/s); pass --no-gyro to skip it";
+       << detection.gyr_norm_max_rad_s * kRadToDeg << " deg/s, " << 2 * params.edge_trim_s
+       << " s longer for the edge trim); pass --no-gyro to skip it";
     throw Error(os.str());
   }
   Vec3 sum = Vec3::Zero(), var_sum = Vec3::Zero();

@@ -27,7 +27,14 @@ struct Errors {
   double rotation_deg = 0.0;      ///< angle of q_imu_mag against the truth
   double dip_deg = 0.0;           ///< |dip − dip_true|
   double gyro_bias_dps = 0.0;     ///< |b_g − b_g,true|, °/s
-  double direction_rms_deg = 0.0; ///< calibrated field direction vs the true local field
+  /// Calibrated field direction against the truly calibrated one (the calibration's error),
+  /// rms over the clean samples.
+  double direction_rms_deg = 0.0;
+  /// ... against the true local field (truth.csv mag_true_*): sensor noise included, whose
+  /// floor (0.2 µT per axis on 50 µT: ≈ 0.32°) is what the true calibration itself scores
+  /// (direction_floor_deg).
+  double direction_vs_field_deg = 0.0;
+  double direction_floor_deg = 0.0;
   double norm_spread = 0.0;       ///< std/mean of the calibrated norm, clean samples
 };
 
@@ -44,23 +51,31 @@ Errors Compare(const Calibration& est, const sim::SimOutput& sim) {
   e.dip_deg = std::abs(est.dip_deg - tru.dip_deg);
   e.gyro_bias_dps = (est.gyr_bias - tru.gyr_bias).norm() * kRadToDeg;
   const ImuLog cal = est.Apply(sim.imu);
+  const ImuLog ideal = tru.Apply(sim.imu);
   const VecX& hx = *sim.truth.extra.Find("mag_true_x");
   const VecX& hy = *sim.truth.extra.Find("mag_true_y");
   const VecX& hz = *sim.truth.extra.Find("mag_true_z");
   const VecX& disturbed = *sim.truth.extra.Find("mag_disturbed");
-  double ss = 0.0, sum = 0.0, sum2 = 0.0;
+  const auto angle = [](const Vec3& a, const Vec3& b) {
+    return std::atan2(a.cross(b).norm(), a.dot(b));
+  };
+  double ss = 0.0, ss_field = 0.0, ss_floor = 0.0, sum = 0.0, sum2 = 0.0;
   int n = 0;
   for (int i = 0; i < cal.size(); ++i) {
     if (disturbed[i] > 0.5) continue;
     const Vec3 m = cal.mag.row(i).transpose();
     const Vec3 h(hx[i], hy[i], hz[i]);
-    const double a = std::atan2(m.cross(h).norm(), m.dot(h));
-    ss += a * a;
+    const Vec3 m_ideal = ideal.mag.row(i).transpose();
+    ss += std::pow(angle(m, m_ideal), 2);
+    ss_field += std::pow(angle(m, h), 2);
+    ss_floor += std::pow(angle(m_ideal, h), 2);
     sum += m.norm();
     sum2 += m.squaredNorm();
     ++n;
   }
   e.direction_rms_deg = std::sqrt(ss / n) * kRadToDeg;
+  e.direction_vs_field_deg = std::sqrt(ss_field / n) * kRadToDeg;
+  e.direction_floor_deg = std::sqrt(ss_floor / n) * kRadToDeg;
   const double mean = sum / n;
   e.norm_spread = std::sqrt(std::max(0.0, sum2 / n - mean * mean)) / mean;
   return e;
@@ -69,10 +84,11 @@ Errors Compare(const Calibration& est, const sim::SimOutput& sim) {
 void Print(const char* what, uint64_t seed, const Errors& e) {
   std::printf(
       "%s seed %llu: hard iron %.4f %% of F, soft iron %.4f %%, F %.4f %%, rotation %.4f deg, "
-      "dip %.4f deg, gyro bias %.5f deg/s, direction rms %.4f deg, norm spread %.4f %%\n",
+      "dip %.4f deg, gyro bias %.5f deg/s, direction rms %.4f deg (vs true field %.4f, true calibration %.4f), norm spread "
+      "%.4f %%\n",
       what, static_cast<unsigned long long>(seed), 100 * e.hard_iron_rel, 100 * e.soft_iron_rel,
       100 * e.field_rel, e.rotation_deg, e.dip_deg, e.gyro_bias_dps, e.direction_rms_deg,
-      100 * e.norm_spread);
+      e.direction_vs_field_deg, e.direction_floor_deg, 100 * e.norm_spread);
 }
 
 /// Issue 13's thresholds, times `factor` (2 with disturbed samples).
@@ -83,6 +99,9 @@ void ExpectWithin(const Errors& e, double factor) {
   EXPECT_LT(e.dip_deg, 0.2 * factor);
   EXPECT_LT(e.gyro_bias_dps, 0.005 * factor);
   EXPECT_LT(e.direction_rms_deg, 0.3 * factor);
+  // Against the true field the calibration's error adds to the noise floor (in quadrature).
+  EXPECT_LT(e.direction_vs_field_deg,
+            std::hypot(e.direction_floor_deg, 0.3 * factor));
   EXPECT_LT(e.norm_spread, 0.005 * factor);
 }
 
@@ -94,6 +113,7 @@ TEST(CalibrateTest, SimulatedCalibrationScenarioRecoversTheTruth) {
     EXPECT_EQ(r.mag->type, MagFitType::kFull);  // auto: the routine determines everything
     const Errors e = Compare(r.calibration, sim);
     Print("clean", seed, e);
+    ASSERT_TRUE(r.acc.has_value() && r.acc->ok) << r.acc->why_not;
     ExpectWithin(e, 1.0);
     EXPECT_LT(r.mag->norm_spread_after, r.mag->norm_spread_before);
   }
