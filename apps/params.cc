@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "apps/commands.h"
+#include "calib/calibrate.h"
 #include "core/error.h"
 #include "core/params_json.h"
 #include "smoother/smoother.h"
@@ -38,14 +39,15 @@ void Show(const P& defaults, bool json) {
 
 void Run(const ParamsOptions& o) {
   if (o.estimator == "smoother") return Show(smoother::SmootherParams(), o.json);
-  throw Error("mimu params: unknown estimator '" + o.estimator + "' (known: smoother)");
+  if (o.estimator == "calibrate") return Show(calib::CalibrateParams(), o.json);
+  throw Error("mimu params: unknown estimator '" + o.estimator + "' (known: smoother, calibrate)");
 }
 
 void Register(CLI::App& app) {
   auto opts = std::make_shared<ParamsOptions>();
   CLI::App* cmd = app.add_subcommand(
       "params", "List an estimator's parameter keys (JSON paths) with defaults and ranges");
-  cmd->add_option("estimator", opts->estimator, "smoother")->required();
+  cmd->add_option("estimator", opts->estimator, "smoother or calibrate")->required();
   cmd->add_flag("--json", opts->json, "print the defaults as a params JSON document instead");
   cmd->callback([opts]() { Run(*opts); });
 }

@@ -1,0 +1,116 @@
+#include "eval/calibration_json.h"
+
+#include <sstream>
+
+#include "core/conventions.h"
+#include "core/params_json.h"
+
+namespace mimu::eval {
+
+io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
+                                 const calib::CalibrateParams& params, const std::string& input) {
+  const io::Json all = io::ToJson(r.calibration);
+  io::Json j;
+  j["version"] = kCalibrationJsonVersion;
+  io::Json diag;
+  diag["input"] = input;
+  if (r.gyro) {
+    const calib::GyroBiasEstimate& g = *r.gyro;
+    j["gyroscope"] = {{"bias_rad_s", io::ToJson(g.bias)}};
+    io::Json intervals = io::Json::array();
+    for (const auto& iv : g.intervals) {
+      intervals.push_back({{"t_begin_s", iv.t_begin},
+                           {"t_end_s", iv.t_end},
+                           {"samples", iv.samples},
+                           {"bias_rad_s", io::ToJson(iv.bias)},
+                           {"std_error_rad_s", io::ToJson(iv.std_error)}});
+    }
+    diag["gyroscope"] = {{"bias_std_error_rad_s", io::ToJson(g.std_error)},
+                         {"static_samples", g.static_samples},
+                         {"max_interval_deviation_rad_s", g.max_deviation_rad_s},
+                         {"drift_rad_s_per_s", io::ToJson(g.drift_rad_s2)},
+                         {"scale_estimated", false},
+                         {"intervals", intervals}};
+  }
+  if (r.acc) {
+    if (r.acc->ok) j["accelerometer"] = all["accelerometer"];
+    diag["accelerometer"] = {{"estimated", r.acc->ok},
+                             {"why_not", r.acc->why_not},
+                             {"poses", r.acc->poses},
+                             {"coverage", r.acc->coverage},
+                             {"norm_rms_before_m_s2", r.acc->rms_before},
+                             {"norm_rms_after_m_s2", r.acc->rms_after}};
+  }
+  if (r.mag) {
+    const calib::MagFit& m = *r.mag;
+    j["magnetometer"] = all["magnetometer"];
+    diag["magnetometer"] = {
+        {"fit_type", calib::MagFitTypeName(m.type)},
+        {"samples", m.samples},
+        {"samples_used", m.samples_used},
+        {"dip_samples", m.dip_samples},
+        {"norm_spread_before", m.norm_spread_before},
+        {"norm_spread_after", m.norm_spread_after},
+        {"dip_spread_before_deg", m.dip_spread_before_deg},
+        {"dip_spread_after_deg", m.dip_spread_after_deg},
+        {"residual_rms", m.residual_rms},
+        {"downweighted_fraction", m.downweighted_fraction},
+        {"coverage", m.coverage},
+        {"gravity_coverage", m.gravity_coverage},
+        {"second_rotation_axis", m.second_axis},
+        {"soft_iron_condition", m.condition},
+        {"rotation_estimated", m.type == calib::MagFitType::kFull},
+        {"dip_known", m.dip_known},
+        {"hard_iron_std", io::ToJson(m.hard_iron_std)},
+        {"soft_iron_std", io::ToJson(m.soft_iron_std)},
+        {"field_magnitude_std", m.field_magnitude_std},
+        {"rotation_std_deg", io::ToJson(m.rotation_std_deg)},
+        {"dip_std_deg", m.dip_std_deg},
+        {"warnings", m.warnings},
+        {"ceres_brief_report", m.ceres_brief_report}};
+  }
+  diag["params"] = io::WriteParams(params);
+  j["diagnostics"] = diag;
+  return j;
+}
+
+std::string CalibrationSummary(const calib::CalibrationResult& r) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  if (r.gyro) {
+    const auto& g = *r.gyro;
+    os.precision(4);
+    os << "gyroscope bias [deg/s]: " << (g.bias * kRadToDeg).transpose() << " (± "
+       << (g.std_error * kRadToDeg).maxCoeff() << ", " << g.intervals.size()
+       << " static intervals, largest deviation " << g.max_deviation_rad_s * kRadToDeg
+       << "); scale not estimated\n";
+  }
+  if (r.acc) {
+    os.precision(3);
+    if (r.acc->ok) {
+      os << "accelerometer: bias [m/s^2] " << r.acc->bias.transpose() << " from " << r.acc->poses
+         << " static poses (|a| - g rms " << r.acc->rms_before << " -> " << r.acc->rms_after
+         << " m/s^2)\n";
+    } else {
+      os << "accelerometer: not estimated (" << r.acc->why_not << ")\n";
+    }
+  }
+  if (r.mag) {
+    const auto& m = *r.mag;
+    os.precision(2);
+    os << "magnetometer (" << calib::MagFitTypeName(m.type) << "): norm spread "
+       << 100 * m.norm_spread_before << " % -> " << 100 * m.norm_spread_after
+       << " %, dip spread " << m.dip_spread_before_deg << " -> " << m.dip_spread_after_deg
+       << " deg, coverage " << m.coverage << ", down-weighted " << 100 * m.downweighted_fraction
+       << " %\n  field " << m.field_magnitude << ", dip " << m.dip_deg << " deg"
+       << (m.type == calib::MagFitType::kFull ? ", rotation to IMU " : ", rotation not estimated")
+       ;
+    if (m.type == calib::MagFitType::kFull)
+      os << AngleBetween(m.q_imu_mag, Quat::Identity()) * kRadToDeg << " deg";
+    os << "\n";
+    for (const auto& w : m.warnings) os << "  warning: " << w << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace mimu::eval
