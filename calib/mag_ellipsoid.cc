@@ -349,6 +349,15 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
                      Fixed(p.min_gravity_coverage, 3) + " needed): hold it in several tilts");
   }
 
+  // The coverage about the sphere's centre first: an ellipsoid through readings on a cone or a
+  // patch is not determined, and its algebraic start fails or wanders.
+  const auto refuse_coverage = [&](double cov) {
+    Refuse(type, "direction coverage " + Fixed(cov, 3) + " is below the " +
+                     Fixed(MinCoverage(type, p), 3) +
+                     " this fit type needs: turn the sensor through more orientations");
+  };
+  if (sphere.coverage < MinCoverage(type, p)) refuse_coverage(sphere.coverage);
+
   // Algebraic start.
   Vec3 b = sphere.center;
   Mat3 A = Mat3::Identity();
@@ -515,11 +524,7 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
   }
 
   const double need = MinCoverage(type, p);
-  if (fit.coverage < need) {
-    Refuse(type, "direction coverage " + Fixed(fit.coverage, 3) + " is below the " +
-                     Fixed(need, 3) + " this fit type needs: turn the sensor through more "
-                     "orientations");
-  }
+  if (fit.coverage < need) refuse_coverage(fit.coverage);
   if (fit.coverage < p.weak_coverage_factor * need) {
     fit.warnings.push_back("direction coverage " + Fixed(fit.coverage, 3) +
                            " is close to the minimum " + Fixed(need, 3) +
