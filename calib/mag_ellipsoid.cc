@@ -248,13 +248,21 @@ bool FitEllipsoidAlgebraic(const std::vector<Vec3>& points, Vec3* b, Mat3* A, do
   C1.topLeftCorner<3, 3>() << -1, 1, 1, 1, -1, 1, 1, 1, -1;
   C1.bottomRightCorner<3, 3>() = -4.0 * Mat3::Identity();
   const Eigen::EigenSolver<Mat6> eig(C1.inverse() * M);
-  // The eigenvector of the one positive eigenvalue is the ellipsoid (their Theorem 1).
+  // The eigenvector of the one positive eigenvalue is the ellipsoid (their Theorem 1). Since
+  // λ = v1ᵀ M v1 / v1ᵀ C1 v1 with M positive semi-definite, that is the real eigenvector with
+  // v1ᵀ C1 v1 > 0 (an ellipsoid); with exact data its λ is 0 up to rounding, of either sign.
   int best = -1;
+  double best_lambda = 0.0;
   for (int i = 0; i < 6; ++i) {
-    const double re = eig.eigenvalues()(i).real();
-    if (std::abs(eig.eigenvalues()(i).imag()) < 1e-9 * (1.0 + std::abs(re)) && re > 0.0 &&
-        (best < 0 || re > eig.eigenvalues()(best).real())) {
+    const Eigen::Matrix<double, 6, 1> v = eig.eigenvectors().col(i).real();
+    if (std::abs(eig.eigenvalues()(i).imag()) > 1e-9 * (1.0 + std::abs(eig.eigenvalues()(i).real())))
+      continue;
+    const double c = v.dot(C1 * v);
+    if (!(c > 0.0)) continue;
+    const double lambda = v.dot(M * v) / c;
+    if (best < 0 || lambda < best_lambda) {
       best = i;
+      best_lambda = lambda;
     }
   }
   if (best < 0) return false;

@@ -2,6 +2,7 @@
 mimu_add_test(calib_tests
   SOURCES
     calibrate_test.cc
+    mag_ellipsoid_test.cc
     mag_sphere_test.cc
     time_offset_test.cc
   LIBS mimu_calib mimu_sim)
