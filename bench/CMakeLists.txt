@@ -7,6 +7,6 @@ function(mimu_add_bench name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
 endfunction()
 
-foreach(dir core sim filters smoother)
+foreach(dir core sim filters smoother calib)
   add_subdirectory(${dir})
 endforeach()

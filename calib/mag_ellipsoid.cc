@@ -277,8 +277,10 @@ bool FitEllipsoidAlgebraic(const std::vector<Vec3>& points, Vec3* b, Mat3* A, do
   return true;
 }
 
-MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
-  io::CheckParams(p, "magnetometer fit params");
+namespace {
+
+/// One fit type (never kAuto).
+MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
   MagFit fit;
   if (!raw.has_mag()) Refuse(type, "the log has no magnetometer");
   // Finite readings, strided to max_samples.
@@ -335,16 +337,6 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
   const SphereFit sphere = FitSphere(pts, sp);
   const bool full_possible = static_cast<int>(up.size()) >= p.min_dip_samples &&
                              fit.gravity_coverage >= p.min_gravity_coverage;
-  if (type == MagFitType::kAuto) {
-    const double cov = sphere.coverage;
-    if (cov >= p.min_coverage_symmetric) {
-      type = full_possible ? MagFitType::kFull : MagFitType::kSymmetric;
-    } else if (cov >= p.min_coverage_diagonal) {
-      type = MagFitType::kDiagonal;
-    } else {
-      type = MagFitType::kIdentity;
-    }
-  }
   fit.type = type;
   if (type == MagFitType::kFull && !full_possible) {
     if (static_cast<int>(up.size()) < p.min_dip_samples) {
@@ -551,6 +543,33 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
                            "magnetically disturbed");
   }
   return fit;
+}
+
+}  // namespace
+
+MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
+  io::CheckParams(p, "magnetometer fit params");
+  if (type != MagFitType::kAuto) return FitOneType(raw, type, p);
+  // The richest type first; each refusal hands over to the next poorer one.
+  std::string first_refusal;
+  for (MagFitType t : {MagFitType::kFull, MagFitType::kSymmetric, MagFitType::kDiagonal,
+                       MagFitType::kIdentity}) {
+    try {
+      MagFit fit = FitOneType(raw, t, p);
+      if (!first_refusal.empty() && t != MagFitType::kSymmetric) {
+        fit.warnings.push_back("auto fell back to '" + std::string(MagFitTypeName(t)) +
+                               "': " + first_refusal);
+      }
+      return fit;
+    } catch (const Error& e) {
+      if (first_refusal.empty()) first_refusal = e.what();
+      if (t == MagFitType::kIdentity) {
+        throw Error(std::string("magnetometer fit 'auto' refused (not even a sphere is "
+                                "determined): ") + e.what());
+      }
+    }
+  }
+  return {};  // not reached
 }
 
 }  // namespace mimu::calib

@@ -41,7 +41,7 @@ enum class MagFitType {
   kDiagonal,   ///< b, diagonal A, F
   kSymmetric,  ///< b, symmetric A, F (R = I)
   kFull,       ///< symmetric A plus R_imu_mag and the dip from the accelerometer
-  kAuto,       ///< the richest of the above the data determine (coverage, rest samples)
+  kAuto,       ///< the richest of the above the data determine (the first not refused)
 };
 io::Choices<MagFitType> MagFitTypeChoices();
 /// "identity", "diagonal", "symmetric", "full", "auto".
@@ -149,8 +149,9 @@ struct MagFit {
 /// Fits the magnetometer of a raw log. Throws mimu::Error with a one-line message naming what is
 /// missing when the data cannot determine the fit asked for: no magnetometer, too few samples,
 /// rotation about one axis only, coverage too low for the fit type, too few still samples for
-/// "full", near-singular A, no convergence. `type` kAuto picks the richest type the coverage and
-/// the still samples allow (refusing only when not even identity is determined).
+/// "full", near-singular A, no convergence. `type` kAuto tries full, symmetric, diagonal and
+/// identity in that order and returns the first that is not refused (a fall-back below
+/// symmetric is noted in the warnings), refusing only when not even identity is determined.
 MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& params = {});
 
 /// The Li & Griffiths (2004) ellipsoid-specific algebraic fit alone: b, A (symmetric, trace 3)
