@@ -1,8 +1,9 @@
 // `mimu demo`: the toolkit's main job on the embedded default, end to end and in seconds:
 //   1. simulate a standardized test (default E30: rotation in a disturbed field between clean
 //      periods, Fan et al. 2018 Section 3.5) with exact truth;
-//   2. calibrate: with the simulator's true calibration (calibration from the log itself comes
-//      with the calibration issue; the output says so);
+//   2. calibrate: simulate the calibration routine of the same sensor (same seed: the sensor's
+//      errors depend on the seed only) and calibrate from that log as `mimu calibrate` does
+//      (calib/calibrate.h), then apply it to the test's raw log;
 //   3. smooth (Ceres batch smoother) and run every online filter;
 //   4. score all against the simulated truth and print a table;
 //   5. if the committed real-data excerpt data/broad_excerpt exists, smooth and filter it and
@@ -17,10 +18,12 @@
 #include <vector>
 
 #include "apps/commands.h"
+#include "calib/calibrate.h"
 #include "core/error.h"
 #include "core/io/csv.h"
 #include "core/io/json_io.h"
 #include "core/signal.h"
+#include "eval/calibration_json.h"
 #include "eval/data_paths.h"
 #include "eval/estimators.h"
 #include "eval/metrics.h"
@@ -74,14 +77,29 @@ nlohmann::json RunSimulated(sim::Scenario test, uint64_t seed, const std::string
   const sim::SimOutput sim = eval::SimulatePaperTest(name, seed);
   sim::WriteScenario(sim, dir);
   const std::string calib_path = dir + "/calibration.json";
-  io::WriteJsonFile(calib_path, io::ToJson(sim.true_calibration));
-  const ImuLog calibrated = eval::CalibratedLog(sim);
+  const std::string routine_dir = MakeDir(std::filesystem::path(out_dir) / "calibration_routine");
+  const sim::SimOutput routine = sim::RunScenario(sim::Scenario::kCalibration, seed);
+  sim::WriteScenario(routine, routine_dir);
+  const calib::CalibrateParams calib_params;
+  const calib::CalibrationResult cal = calib::CalibrateFromLog(routine.imu, {}, calib_params);
+  io::WriteJsonFile(calib_path, eval::CalibrationResultToJson(cal, calib_params,
+                                                              routine_dir + "/imu.csv"));
+  const ImuLog calibrated = cal.calibration.Apply(sim.imu);
+  const double hard_iron_error =
+      (cal.calibration.mag_hard_iron - sim.true_calibration.mag_hard_iron).norm();
+  const double gyro_bias_error =
+      (cal.calibration.gyr_bias - sim.true_calibration.gyr_bias).norm() * kRadToDeg;
   std::cout << "1. simulated test " << name << " (seed " << seed << "): " << sim.imu.size()
             << " samples at " << sim.params.rate_hz << " Hz over "
             << sim.imu.t[sim.imu.size() - 1] - sim.imu.t[0] << " s, " << sim.events.size()
             << " magnetic disturbance episode(s) -> " << dir << "\n"
-            << "2. calibrated with the simulator's TRUE calibration (" << calib_path
-            << "); calibrating from the log itself comes in a later issue\n"
+            << "2. calibrated with `mimu calibrate` from a simulated calibration routine of the "
+               "same sensor ("
+            << routine_dir << ", " << routine.imu.size() << " samples; magnetometer fit '"
+            << (cal.mag ? calib::MagFitTypeName(cal.mag->type) : "none") << "') -> " << calib_path
+            << "\n   (not the simulator's true calibration: hard iron off by "
+            << eval::FormatNumber(hard_iron_error, 3) << " uT, gyro bias by "
+            << eval::FormatNumber(gyro_bias_error, 4) << " deg/s)\n"
             << "3. smoother and every filter on the calibrated log"
             << (sim::IsTestE(test) ? " (filters with the test's 0.05 a.u. rejection)" : "") << "\n";
 
@@ -119,7 +137,10 @@ nlohmann::json RunSimulated(sim::Scenario test, uint64_t seed, const std::string
   return {{"scenario", name},
           {"seed", seed},
           {"samples", sim.imu.size()},
-          {"calibration", "simulator's true calibration (" + calib_path + ")"},
+          {"calibration", "mimu calibrate on the simulated calibration routine (" + calib_path +
+                              ")"},
+          {"calibration_hard_iron_error", hard_iron_error},
+          {"calibration_gyro_bias_error_dps", gyro_bias_error},
           {"outputs", dir},
           {"methods", methods}};
 }

@@ -50,7 +50,7 @@ TEST_F(EvalCliTest, HelpListsTheSubcommands) {
 TEST_F(EvalCliTest, DemoRunsAndWritesItsOutputs) {
   const RunResult r = RunMimu(dir_, "demo --out-dir out --seed 3");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("TRUE calibration"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("calibrated with `mimu calibrate`"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("smoother"), std::string::npos);
   const std::string out = dir_ + "/out";
   const nlohmann::json summary = nlohmann::json::parse(ReadText(out + "/summary.json"));
@@ -68,6 +68,9 @@ TEST_F(EvalCliTest, DemoRunsAndWritesItsOutputs) {
   }
   EXPECT_TRUE(std::filesystem::exists(out + "/sim/truth.csv"));
   EXPECT_TRUE(std::filesystem::exists(out + "/sim/calibration.json"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/calibration_routine/imu.csv"));
+  // The calibration from the routine is close to the truth (the 0.3 % of 50 µT).
+  EXPECT_LT(summary["simulated"]["calibration_hard_iron_error"].get<double>(), 0.15);
   // The committed excerpt is in the source tree, so this part always runs here.
   ASSERT_TRUE(summary["broad_excerpt"].contains("methods")) << summary["broad_excerpt"].dump();
   EXPECT_EQ(summary["broad_excerpt"]["methods"].size(), 7u);
