@@ -428,7 +428,7 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
     Refuse(type, "the refinement did not converge (" + summary.message + ")");
   }
   A = SoftIron(d, o);
-  if (A.trace() * 0.0 != 0.0 || !A.allFinite()) Refuse(type, "the refinement diverged");
+  if (!A.allFinite()) Refuse(type, "the refinement diverged");
 
   // Standard errors from J'J, each residual group scaled by its own residual variance.
   {
@@ -454,9 +454,8 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
     const Eigen::FullPivLU<Eigen::MatrixXd> lu(H);
     if (lu.isInvertible()) {
       const Eigen::MatrixXd C = lu.inverse();
-      int col = 0;
+      int col = 3;
       for (int i = 0; i < 3; ++i) fit.hard_iron_std(i) = std::sqrt(C(i, i));
-      col = 3;
       if (type != MagFitType::kIdentity) {
         const double v22 = C(col, col), v33 = C(col + 1, col + 1), c23 = C(col, col + 1);
         fit.soft_iron_std(1, 1) = std::sqrt(v22);
