@@ -50,8 +50,9 @@ void Run(const CalibrateCliOptions& o) {
 void Register(CLI::App& app) {
   auto o = std::make_shared<CalibrateCliOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "calibrate", "Calibrate magnetometer (hard/soft iron, rotation, dip), accelerometer and "
-                   "gyro bias from a log");
+      "calibrate",
+      "Calibrate magnetometer (hard/soft iron, rotation, dip), accelerometer and "
+      "gyro bias from a log");
   cmd->add_option("--input", o->input, "IMU log: imu.csv or a BROAD trial .mat")->required();
   cmd->add_option("--out", o->out, "calibration JSON to write")->required();
   std::vector<std::string> names;

@@ -82,8 +82,8 @@ nlohmann::json RunSimulated(sim::Scenario test, uint64_t seed, const std::string
   sim::WriteScenario(routine, routine_dir);
   const calib::CalibrateParams calib_params;
   const calib::CalibrationResult cal = calib::CalibrateFromLog(routine.imu, {}, calib_params);
-  io::WriteJsonFile(calib_path, eval::CalibrationResultToJson(cal, calib_params,
-                                                              routine_dir + "/imu.csv"));
+  io::WriteJsonFile(calib_path,
+                    eval::CalibrationResultToJson(cal, calib_params, routine_dir + "/imu.csv"));
   const ImuLog calibrated = cal.calibration.Apply(sim.imu);
   const double hard_iron_error =
       (cal.calibration.mag_hard_iron - sim.true_calibration.mag_hard_iron).norm();
@@ -134,15 +134,15 @@ nlohmann::json RunSimulated(sim::Scenario test, uint64_t seed, const std::string
                     : "")
             << "\n\n"
             << t.Format() << "\n";
-  return {{"scenario", name},
-          {"seed", seed},
-          {"samples", sim.imu.size()},
-          {"calibration", "mimu calibrate on the simulated calibration routine (" + calib_path +
-                              ")"},
-          {"calibration_hard_iron_error", hard_iron_error},
-          {"calibration_gyro_bias_error_dps", gyro_bias_error},
-          {"outputs", dir},
-          {"methods", methods}};
+  return {
+      {"scenario", name},
+      {"seed", seed},
+      {"samples", sim.imu.size()},
+      {"calibration", "mimu calibrate on the simulated calibration routine (" + calib_path + ")"},
+      {"calibration_hard_iron_error", hard_iron_error},
+      {"calibration_gyro_bias_error_dps", gyro_bias_error},
+      {"outputs", dir},
+      {"methods", methods}};
 }
 
 /// Part 5: the real excerpt, when present.

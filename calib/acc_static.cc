@@ -28,8 +28,8 @@ AccStaticFit FitAccelerometerStatic(const ImuLog& raw, const StaticDetectionPara
   fit.poses = static_cast<int>(means.size());
   fit.coverage = DirectionCoverage(dirs);
   if (fit.poses < p.min_poses) {
-    fit.why_not = std::to_string(fit.poses) + " static poses, " + std::to_string(p.min_poses) +
-                  " needed";
+    fit.why_not =
+        std::to_string(fit.poses) + " static poses, " + std::to_string(p.min_poses) + " needed";
     return fit;
   }
   if (fit.coverage < p.min_coverage) {

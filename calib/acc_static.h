@@ -40,9 +40,9 @@ struct AccStaticFit {
   Vec3 bias = Vec3::Zero();       ///< b_a, m/s²
   Mat3 scale = Mat3::Identity();  ///< A_a, symmetric
   int poses = 0;
-  double coverage = 0.0;       ///< of the poses' up directions
-  double rms_before = 0.0;     ///< rms of |a| − g over the pose means, m/s²
-  double rms_after = 0.0;      ///< rms of |A_a (a − b_a)| − g, m/s²
+  double coverage = 0.0;    ///< of the poses' up directions
+  double rms_before = 0.0;  ///< rms of |a| − g over the pose means, m/s²
+  double rms_after = 0.0;   ///< rms of |A_a (a − b_a)| − g, m/s²
 };
 
 /// Fits on the static intervals that `detection` finds in `raw`. Never throws on data: ok is

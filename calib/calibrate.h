@@ -34,14 +34,14 @@ struct CalibrateParams {
 /// What to estimate (the command line's choices, not tuning).
 struct CalibrateOptions {
   MagFitType mag_fit = MagFitType::kAuto;
-  bool magnetometer = true;  ///< false: --no-mag
-  bool gyroscope = true;     ///< false: --no-gyro
+  bool magnetometer = true;   ///< false: --no-mag
+  bool gyroscope = true;      ///< false: --no-gyro
   bool accelerometer = true;  ///< false: --no-acc (else fitted when the static poses allow)
 };
 
 struct CalibrationResult {
-  Calibration calibration;          ///< the correction; identity/zero where not estimated
-  std::optional<MagFit> mag;        ///< when the magnetometer was fitted
+  Calibration calibration;               ///< the correction; identity/zero where not estimated
+  std::optional<MagFit> mag;             ///< when the magnetometer was fitted
   std::optional<GyroBiasEstimate> gyro;  ///< when the gyro bias was estimated
   std::optional<AccStaticFit> acc;       ///< when tried (acc->ok: applied)
 };

@@ -13,7 +13,8 @@ GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const GyroBiasParams& param
   const StaticDetectionParams& detection = params.detection;
   const std::vector<SampleInterval> found = DetectStaticIntervals(raw, detection);
   GyroBiasEstimate est;
-  const int trim = raw.size() >= 2 ? static_cast<int>(std::lround(params.edge_trim_s / raw.MeanDt())) : 0;
+  const int trim =
+      raw.size() >= 2 ? static_cast<int>(std::lround(params.edge_trim_s / raw.MeanDt())) : 0;
   for (SampleInterval s : found) {
     s.begin += trim;
     s.end -= trim;

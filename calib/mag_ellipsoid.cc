@@ -255,7 +255,8 @@ bool FitEllipsoidAlgebraic(const std::vector<Vec3>& points, Vec3* b, Mat3* A, do
   double best_lambda = 0.0;
   for (int i = 0; i < 6; ++i) {
     const Eigen::Matrix<double, 6, 1> v = eig.eigenvectors().col(i).real();
-    if (std::abs(eig.eigenvalues()(i).imag()) > 1e-9 * (1.0 + std::abs(eig.eigenvalues()(i).real())))
+    if (std::abs(eig.eigenvalues()(i).imag()) >
+        1e-9 * (1.0 + std::abs(eig.eigenvalues()(i).real())))
       continue;
     const double c = v.dot(C1 * v);
     if (!(c > 0.0)) continue;
@@ -344,9 +345,11 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
                        std::to_string(up.size()) + ", " + std::to_string(p.min_dip_samples) +
                        " needed)");
     }
-    Refuse(type, "the still samples' attitudes are too alike to fix the rotation (gravity "
-                 "coverage " + Fixed(fit.gravity_coverage, 3) + ", " +
-                     Fixed(p.min_gravity_coverage, 3) + " needed): hold it in several tilts");
+    Refuse(type,
+           "the still samples' attitudes are too alike to fix the rotation (gravity "
+           "coverage " +
+               Fixed(fit.gravity_coverage, 3) + ", " + Fixed(p.min_gravity_coverage, 3) +
+               " needed): hold it in several tilts");
   }
 
   // The coverage about the sphere's centre first: an ellipsoid through readings on a cone or a
@@ -369,8 +372,9 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
     started = FitEllipsoidAlgebraic(pts, &b, &A, &F);
   }
   if (!started || !(F > 0.0)) {
-    Refuse(type, "no ellipsoid fits the readings (algebraic start failed): too few distinct "
-                 "orientations");
+    Refuse(type,
+           "no ellipsoid fits the readings (algebraic start failed): too few distinct "
+           "orientations");
   }
 
   // Ceres refinement.
@@ -395,8 +399,7 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
   if (type == MagFitType::kFull) {
     for (size_t k = 0; k < up.size(); ++k) {
       problem.AddResidualBlock(DipResidual::Create(up[k], m_up[k]),
-                               new ceres::CauchyLoss(p.dip_loss_scale), b.data(), d, o, rho,
-                               &dip);
+                               new ceres::CauchyLoss(p.dip_loss_scale), b.data(), d, o, rho, &dip);
     }
     fit.dip_samples = static_cast<int>(up.size());
   }
@@ -440,7 +443,8 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
     const int n_norm = static_cast<int>(pts.size());
     const int np = J.num_cols;
     double ss[2] = {0.0, 0.0};
-    for (size_t r = 0; r < res.size(); ++r) ss[r < static_cast<size_t>(n_norm) ? 0 : 1] += res[r] * res[r];
+    for (size_t r = 0; r < res.size(); ++r)
+      ss[r < static_cast<size_t>(n_norm) ? 0 : 1] += res[r] * res[r];
     const int n_dip = static_cast<int>(res.size()) - n_norm;
     const double var[2] = {ss[0] / std::max(1, n_norm - np), ss[1] / std::max(1, n_dip - 4)};
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(np, np);
@@ -474,7 +478,8 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
       fit.field_magnitude_std = std::sqrt(C(col, col));
       ++col;
       if (type == MagFitType::kFull) {
-        for (int i = 0; i < 3; ++i) fit.rotation_std_deg(i) = std::sqrt(C(col + i, col + i)) * kRadToDeg;
+        for (int i = 0; i < 3; ++i)
+          fit.rotation_std_deg(i) = std::sqrt(C(col + i, col + i)) * kRadToDeg;
         fit.dip_std_deg = std::sqrt(C(col + 3, col + 3)) * kRadToDeg;
       }
     }
@@ -532,9 +537,8 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
   const Eigen::JacobiSVD<Mat3> svd(A);
   fit.condition = svd.singularValues()(0) / svd.singularValues()(2);
   if (!(fit.condition <= p.max_condition)) {
-    Refuse(type, "the soft iron A is near-singular (condition number " +
-                     Fixed(fit.condition, 1) + ", at most " + Fixed(p.max_condition, 1) +
-                     " allowed)");
+    Refuse(type, "the soft iron A is near-singular (condition number " + Fixed(fit.condition, 1) +
+                     ", at most " + Fixed(p.max_condition, 1) + " allowed)");
   }
   if (fit.downweighted_fraction > 0.3) {
     fit.warnings.push_back(Fixed(100.0 * fit.downweighted_fraction, 1) +
@@ -551,8 +555,8 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
   if (type != MagFitType::kAuto) return FitOneType(raw, type, p);
   // The richest type first; each refusal hands over to the next poorer one.
   std::string first_refusal;
-  for (MagFitType t : {MagFitType::kFull, MagFitType::kSymmetric, MagFitType::kDiagonal,
-                       MagFitType::kIdentity}) {
+  for (MagFitType t :
+       {MagFitType::kFull, MagFitType::kSymmetric, MagFitType::kDiagonal, MagFitType::kIdentity}) {
     try {
       MagFit fit = FitOneType(raw, t, p);
       if (!first_refusal.empty() && t != MagFitType::kSymmetric) {
@@ -564,7 +568,8 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
       if (first_refusal.empty()) first_refusal = e.what();
       if (t == MagFitType::kIdentity) {
         throw Error(std::string("magnetometer fit 'auto' refused (not even a sphere is "
-                                "determined): ") + e.what());
+                                "determined): ") +
+                    e.what());
       }
     }
   }

@@ -119,18 +119,18 @@ struct MagFit {
   Mat3 soft_iron = Mat3::Identity();        ///< A, symmetric, trace 3
   Quat q_imu_mag = Quat::Identity();        ///< R_imu_mag (identity unless type is full)
   double field_magnitude = 0.0;             ///< F, input unit (after trace(A) = 3)
-  double dip_deg = 0.0;  ///< dip; full: estimated jointly; otherwise the mean at still samples
+  double dip_deg = 0.0;    ///< dip; full: estimated jointly; otherwise the mean at still samples
   bool dip_known = false;  ///< false when the log has no still or slow samples
 
   // Diagnostics.
-  int samples = 0;       ///< finite readings
-  int samples_used = 0;  ///< readings in the norm residuals (strided to max_samples)
-  int dip_samples = 0;   ///< still or slow samples in the dip residuals (0 unless full)
+  int samples = 0;                  ///< finite readings
+  int samples_used = 0;             ///< readings in the norm residuals (strided to max_samples)
+  int dip_samples = 0;              ///< still or slow samples in the dip residuals (0 unless full)
   double norm_spread_before = 0.0;  ///< std/mean of |m_raw| over the used readings
   double norm_spread_after = 0.0;   ///< std/mean of |A (m − b)|
   double dip_spread_before_deg = 0.0;  ///< std of the per-sample dip, raw readings, deg
   double dip_spread_after_deg = 0.0;   ///< ... calibrated readings
-  double residual_rms = 0.0;  ///< rms of (|A (m − b)| − F) / F over the used readings
+  double residual_rms = 0.0;           ///< rms of (|A (m − b)| − F) / F over the used readings
   double downweighted_fraction = 0.0;  ///< readings with |residual| > norm_loss_scale
   double coverage = 0.0;               ///< of the calibrated directions A (m − b)
   double gravity_coverage = 0.0;       ///< of the still samples' up directions

@@ -44,30 +44,29 @@ io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
   if (r.mag) {
     const calib::MagFit& m = *r.mag;
     j["magnetometer"] = all["magnetometer"];
-    diag["magnetometer"] = {
-        {"fit_type", calib::MagFitTypeName(m.type)},
-        {"samples", m.samples},
-        {"samples_used", m.samples_used},
-        {"dip_samples", m.dip_samples},
-        {"norm_spread_before", m.norm_spread_before},
-        {"norm_spread_after", m.norm_spread_after},
-        {"dip_spread_before_deg", m.dip_spread_before_deg},
-        {"dip_spread_after_deg", m.dip_spread_after_deg},
-        {"residual_rms", m.residual_rms},
-        {"downweighted_fraction", m.downweighted_fraction},
-        {"coverage", m.coverage},
-        {"gravity_coverage", m.gravity_coverage},
-        {"second_rotation_axis", m.second_axis},
-        {"soft_iron_condition", m.condition},
-        {"rotation_estimated", m.type == calib::MagFitType::kFull},
-        {"dip_known", m.dip_known},
-        {"hard_iron_std", io::ToJson(m.hard_iron_std)},
-        {"soft_iron_std", io::ToJson(m.soft_iron_std)},
-        {"field_magnitude_std", m.field_magnitude_std},
-        {"rotation_std_deg", io::ToJson(m.rotation_std_deg)},
-        {"dip_std_deg", m.dip_std_deg},
-        {"warnings", m.warnings},
-        {"ceres_brief_report", m.ceres_brief_report}};
+    diag["magnetometer"] = {{"fit_type", calib::MagFitTypeName(m.type)},
+                            {"samples", m.samples},
+                            {"samples_used", m.samples_used},
+                            {"dip_samples", m.dip_samples},
+                            {"norm_spread_before", m.norm_spread_before},
+                            {"norm_spread_after", m.norm_spread_after},
+                            {"dip_spread_before_deg", m.dip_spread_before_deg},
+                            {"dip_spread_after_deg", m.dip_spread_after_deg},
+                            {"residual_rms", m.residual_rms},
+                            {"downweighted_fraction", m.downweighted_fraction},
+                            {"coverage", m.coverage},
+                            {"gravity_coverage", m.gravity_coverage},
+                            {"second_rotation_axis", m.second_axis},
+                            {"soft_iron_condition", m.condition},
+                            {"rotation_estimated", m.type == calib::MagFitType::kFull},
+                            {"dip_known", m.dip_known},
+                            {"hard_iron_std", io::ToJson(m.hard_iron_std)},
+                            {"soft_iron_std", io::ToJson(m.soft_iron_std)},
+                            {"field_magnitude_std", m.field_magnitude_std},
+                            {"rotation_std_deg", io::ToJson(m.rotation_std_deg)},
+                            {"dip_std_deg", m.dip_std_deg},
+                            {"warnings", m.warnings},
+                            {"ceres_brief_report", m.ceres_brief_report}};
   }
   diag["params"] = io::WriteParams(params);
   j["diagnostics"] = diag;
@@ -99,12 +98,11 @@ std::string CalibrationSummary(const calib::CalibrationResult& r) {
     const auto& m = *r.mag;
     os.precision(2);
     os << "magnetometer (" << calib::MagFitTypeName(m.type) << "): norm spread "
-       << 100 * m.norm_spread_before << " % -> " << 100 * m.norm_spread_after
-       << " %, dip spread " << m.dip_spread_before_deg << " -> " << m.dip_spread_after_deg
-       << " deg, coverage " << m.coverage << ", down-weighted " << 100 * m.downweighted_fraction
-       << " %\n  field " << m.field_magnitude << ", dip " << m.dip_deg << " deg"
-       << (m.type == calib::MagFitType::kFull ? ", rotation to IMU " : ", rotation not estimated")
-       ;
+       << 100 * m.norm_spread_before << " % -> " << 100 * m.norm_spread_after << " %, dip spread "
+       << m.dip_spread_before_deg << " -> " << m.dip_spread_after_deg << " deg, coverage "
+       << m.coverage << ", down-weighted " << 100 * m.downweighted_fraction << " %\n  field "
+       << m.field_magnitude << ", dip " << m.dip_deg << " deg"
+       << (m.type == calib::MagFitType::kFull ? ", rotation to IMU " : ", rotation not estimated");
     if (m.type == calib::MagFitType::kFull)
       os << AngleBetween(m.q_imu_mag, Quat::Identity()) * kRadToDeg << " deg";
     os << "\n";

@@ -74,13 +74,14 @@ TEST_F(CalibrateCliTest, CalibrateAndApplyOnASimulatedLog) {
   ASSERT_EQ(RunMimu(dir_, "simulate --scenario calibration --seed 4 --out-dir '" + sim + "'").code,
             0);
   const std::string calib = dir_ + "/calib.json", cal = dir_ + "/cal.csv";
-  const RunResult r = RunMimu(dir_, "calibrate --input '" + sim + "/imu.csv' --out '" + calib + "'");
+  const RunResult r =
+      RunMimu(dir_, "calibrate --input '" + sim + "/imu.csv' --out '" + calib + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("magnetometer (full)"), std::string::npos) << r.out;
   const io::Json j = io::ReadJsonFile(calib);
   EXPECT_EQ(j.at("version"), 1);
-  for (const char* k : {"hard_iron", "soft_iron", "rotation_to_imu_wxyz", "field_magnitude",
-                        "dip_deg"}) {
+  for (const char* k :
+       {"hard_iron", "soft_iron", "rotation_to_imu_wxyz", "field_magnitude", "dip_deg"}) {
     EXPECT_TRUE(j.at("magnetometer").contains(k)) << k;
   }
   EXPECT_TRUE(j.at("gyroscope").contains("bias_rad_s"));
@@ -121,14 +122,13 @@ TEST_F(CalibrateCliTest, RefusalsNameWhatIsMissingAndWriteNothing) {
   ExpectRefusal(spin, "--no-gyro", "rotation about one axis only");
   // Yaw all round with ±10° of roll: two axes, but the field directions stay near one cone.
   const std::string cone = dir_ + "/cone.csv";
-  io::WriteImuCsv(cone, Synthetic([](double t) { return Rz(t) * Rx(0.17 * std::sin(0.7 * t)); },
-                                  30.0));
+  io::WriteImuCsv(cone,
+                  Synthetic([](double t) { return Rz(t) * Rx(0.17 * std::sin(0.7 * t)); }, 30.0));
   ExpectRefusal(cone, "--no-gyro --mag-fit symmetric", "direction coverage");
   // Tumbling about all axes, but always moving fast: nothing still for the rotation and dip.
   const std::string tumble = dir_ + "/tumble.csv";
-  io::WriteImuCsv(tumble, Synthetic([](double t) {
-                    return Rz(1.1 * t) * Rx(1.3 * t) * Rz(0.7 * t);
-                  }, 40.0));
+  io::WriteImuCsv(
+      tumble, Synthetic([](double t) { return Rz(1.1 * t) * Rx(1.3 * t) * Rz(0.7 * t); }, 40.0));
   ExpectRefusal(tumble, "--no-gyro --mag-fit full", "too few still or slow samples");
   // The same motion with a soft iron of condition 1.5 against an allowed 1.2.
   const std::string iron = dir_ + "/iron.csv";
@@ -146,8 +146,8 @@ TEST_F(CalibrateCliTest, RefusalsNameWhatIsMissingAndWriteNothing) {
   ExpectRefusal(iron, "--no-gyro --params '" + dir_ + "/bad.json'", "max_conditon");
   // With the default params the same soft iron is accepted and recovered.
   const std::string out = dir_ + "/iron.json";
-  const RunResult ok =
-      RunMimu(dir_, "calibrate --no-gyro --mag-fit symmetric --input '" + iron + "' --out '" + out + "'");
+  const RunResult ok = RunMimu(
+      dir_, "calibrate --no-gyro --mag-fit symmetric --input '" + iron + "' --out '" + out + "'");
   ASSERT_EQ(ok.code, 0) << ok.err;
   Vec3 b;
   io::JsonGet(io::ReadJsonFile(out).at("magnetometer"), "hard_iron", &b, out);

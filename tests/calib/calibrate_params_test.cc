@@ -13,8 +13,8 @@ namespace {
 TEST(CalibrateParamsTest, EveryKeyRoundTrips) {
   // The coverage minima are bounded by 1/3 (uniform coverage); 1.5x their defaults stays below.
   const io::Json changed = testing::AllLeavesChanged(
-      CalibrateParams(), {{"magnetometer.min_coverage_symmetric", 0.15},
-                          {"magnetometer.min_second_axis", 0.02}});
+      CalibrateParams(),
+      {{"magnetometer.min_coverage_symmetric", 0.15}, {"magnetometer.min_second_axis", 0.02}});
   testing::ExpectEveryKeyRoundTrips<CalibrateParams>(changed, "calibrate params");
 }
 

@@ -21,12 +21,12 @@ namespace {
 /// not observable (mag_ellipsoid.h): the truth is compared after the same normalisation,
 /// trace(A) = 3, which scales the true field magnitude by 3 / trace(A_true).
 struct Errors {
-  double hard_iron_rel = 0.0;     ///< |b − b_true| / F_true
-  double soft_iron_rel = 0.0;     ///< ‖A − A_true,n‖_F / ‖A_true,n‖_F
-  double field_rel = 0.0;         ///< |F − F_true,n| / F_true,n
-  double rotation_deg = 0.0;      ///< angle of q_imu_mag against the truth
-  double dip_deg = 0.0;           ///< |dip − dip_true|
-  double gyro_bias_dps = 0.0;     ///< |b_g − b_g,true|, °/s
+  double hard_iron_rel = 0.0;  ///< |b − b_true| / F_true
+  double soft_iron_rel = 0.0;  ///< ‖A − A_true,n‖_F / ‖A_true,n‖_F
+  double field_rel = 0.0;      ///< |F − F_true,n| / F_true,n
+  double rotation_deg = 0.0;   ///< angle of q_imu_mag against the truth
+  double dip_deg = 0.0;        ///< |dip − dip_true|
+  double gyro_bias_dps = 0.0;  ///< |b_g − b_g,true|, °/s
   /// Calibrated field direction against the truly calibrated one (the calibration's error),
   /// rms over the clean samples.
   double direction_rms_deg = 0.0;
@@ -35,7 +35,7 @@ struct Errors {
   /// (direction_floor_deg).
   double direction_vs_field_deg = 0.0;
   double direction_floor_deg = 0.0;
-  double norm_spread = 0.0;       ///< std/mean of the calibrated norm, clean samples
+  double norm_spread = 0.0;  ///< std/mean of the calibrated norm, clean samples
 };
 
 Errors Compare(const Calibration& est, const sim::SimOutput& sim) {
@@ -84,7 +84,8 @@ Errors Compare(const Calibration& est, const sim::SimOutput& sim) {
 void Print(const char* what, uint64_t seed, const Errors& e) {
   std::printf(
       "%s seed %llu: hard iron %.4f %% of F, soft iron %.4f %%, F %.4f %%, rotation %.4f deg, "
-      "dip %.4f deg, gyro bias %.5f deg/s, direction rms %.4f deg (vs true field %.4f, true calibration %.4f), norm spread "
+      "dip %.4f deg, gyro bias %.5f deg/s, direction rms %.4f deg (vs true field %.4f, true "
+      "calibration %.4f), norm spread "
       "%.4f %%\n",
       what, static_cast<unsigned long long>(seed), 100 * e.hard_iron_rel, 100 * e.soft_iron_rel,
       100 * e.field_rel, e.rotation_deg, e.dip_deg, e.gyro_bias_dps, e.direction_rms_deg,
@@ -100,8 +101,7 @@ void ExpectWithin(const Errors& e, double factor) {
   EXPECT_LT(e.gyro_bias_dps, 0.005 * factor);
   EXPECT_LT(e.direction_rms_deg, 0.3 * factor);
   // Against the true field the calibration's error adds to the noise floor (in quadrature).
-  EXPECT_LT(e.direction_vs_field_deg,
-            std::hypot(e.direction_floor_deg, 0.3 * factor));
+  EXPECT_LT(e.direction_vs_field_deg, std::hypot(e.direction_floor_deg, 0.3 * factor));
   EXPECT_LT(e.norm_spread, 0.005 * factor);
 }
 
@@ -130,8 +130,8 @@ TEST(CalibrateTest, TenPercentDisturbedSamplesStayWithinTwiceTheThresholds) {
     const int block = n / 100;
     VecX& flag = *const_cast<VecX*>(sim.truth.extra.Find("mag_disturbed"));
     for (int k = 0; k < 10; ++k) {
-      const Vec3 d = 0.3 * sim.true_calibration.field_magnitude *
-                     Vec3(g(rng), g(rng), g(rng)).normalized();
+      const Vec3 d =
+          0.3 * sim.true_calibration.field_magnitude * Vec3(g(rng), g(rng), g(rng)).normalized();
       const int first = (2 * k + 1) * n / 20 - block / 2;
       for (int i = first; i < first + block; ++i) {
         sim.imu.mag.row(i) += d.transpose();

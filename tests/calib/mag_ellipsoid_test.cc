@@ -121,8 +121,9 @@ TEST(GyroBiasTest, RestIntervalsGiveTheBiasAndItsStandardError) {
   for (int i = 0; i < n; ++i) {
     log.t[i] = 0.01 * i;
     const bool moving = i >= 1000 && i < 1500;
-    log.gyr.row(i) = (bias + Vec3(g(rng), g(rng), g(rng)) +
-                      (moving ? Vec3(0, 0, 1.0) : Vec3::Zero())).transpose();
+    log.gyr.row(i) =
+        (bias + Vec3(g(rng), g(rng), g(rng)) + (moving ? Vec3(0, 0, 1.0) : Vec3::Zero()))
+            .transpose();
     log.acc.row(i) << 0.0, 0.0, kGravity;
   }
   const GyroBiasEstimate est = EstimateGyroBias(log);
