@@ -25,6 +25,7 @@ struct CalibrateCliOptions {
   bool no_gyro = false;
   bool no_mag = false;
   bool no_acc = false;
+  bool gyro_scale = false;
 };
 
 void Run(const CalibrateCliOptions& o) {
@@ -40,6 +41,7 @@ void Run(const CalibrateCliOptions& o) {
   opt.gyroscope = !o.no_gyro;
   opt.magnetometer = !o.no_mag;
   opt.accelerometer = !o.no_acc;
+  opt.gyro_scale = o.gyro_scale;
   const ImuLog raw = io::ReadImuAny(o.input);
   const calib::CalibrationResult r = calib::CalibrateFromLog(raw, opt, params);
   io::WriteJsonFile(o.out, eval::CalibrationResultToJson(r, params, o.input));
@@ -63,6 +65,9 @@ void Register(CLI::App& app) {
       ->default_val("auto");
   cmd->add_flag("--no-gyro", o->no_gyro, "do not estimate the gyroscope bias");
   cmd->add_flag("--no-mag", o->no_mag, "do not calibrate the magnetometer");
+  cmd->add_flag("--gyro-scale", o->gyro_scale,
+                "also estimate the gyro scale and misalignment from the rotations between static "
+                "poses");
   cmd->add_flag("--no-acc", o->no_acc, "do not estimate the accelerometer bias and scale");
   cmd->add_option("--params", o->params,
                   "calibration params JSON (keys of calib::CalibrateParams, read strictly)");

@@ -4,6 +4,7 @@ add_library(mimu_calib
   acc_static.cc
   calibrate.cc
   gyro_bias.cc
+  gyro_scale.cc
   mag_ellipsoid.cc
   mag_sphere.cc
   time_offset.cc

@@ -23,6 +23,13 @@ CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& op
       out.calibration.acc_scale = out.acc->scale;
     }
   }
+  if (options.gyroscope && options.gyro_scale) {
+    const MatX3 acc = (raw.acc.rowwise() - out.calibration.acc_bias.transpose()) *
+                      out.calibration.acc_scale.transpose();
+    out.gyro_scale = FitGyroScale(raw, acc, out.calibration.gyr_bias, params.gyroscope.detection,
+                                  params.gyroscope_scale);
+    if (out.gyro_scale->ok) out.calibration.gyr_scale = out.gyro_scale->scale;
+  }
   if (options.magnetometer) {
     // The dip residuals' up directions from the calibrated accelerometer.
     ImuLog log = raw;

@@ -2,7 +2,9 @@
 // gyroscope bias (gyro_bias.h) together, as one Calibration (core/types.h) with diagnostics.
 // The accelerometer's bias and symmetric scale come from the static poses when the log has enough
 // of them (acc_static.h); they then also correct the up directions of the magnetometer's dip
-// residuals. The gyroscope scale is not estimated (identity in the result).
+// residuals. The gyroscope scale and misalignment (opt-in, CalibrateOptions::gyro_scale) come
+// from the rotations between the static poses when the log has enough of them (gyro_scale.h);
+// otherwise the scale stays the identity and the result says why.
 #ifndef MIMU_CALIB_CALIBRATE_H_
 #define MIMU_CALIB_CALIBRATE_H_
 
@@ -10,6 +12,7 @@
 
 #include "calib/acc_static.h"
 #include "calib/gyro_bias.h"
+#include "calib/gyro_scale.h"
 #include "calib/mag_ellipsoid.h"
 #include "core/params.h"
 #include "core/signal.h"
@@ -21,12 +24,14 @@ namespace mimu::calib {
 struct CalibrateParams {
   MagFitParams magnetometer;
   GyroBiasParams gyroscope;
+  GyroScaleParams gyroscope_scale;
   AccStaticParams accelerometer;
 
   template <class V>
   void Visit(V& v) {
     v.Section("magnetometer", &magnetometer);
     v.Section("gyroscope", &gyroscope);
+    v.Section("gyroscope_scale", &gyroscope_scale);
     v.Section("accelerometer", &accelerometer);
   }
 };
@@ -37,13 +42,18 @@ struct CalibrateOptions {
   bool magnetometer = true;   ///< false: --no-mag
   bool gyroscope = true;      ///< false: --no-gyro
   bool accelerometer = true;  ///< false: --no-acc (else fitted when the static poses allow)
+  /// true: --gyro-scale. Off by default: with a MEMS gyro's 0.1 % scale errors the fit is
+  /// limited by the accelerometer's misalignment against the gyro and barely beats the
+  /// identity (docs/tuning.md, Calibration).
+  bool gyro_scale = false;
 };
 
 struct CalibrationResult {
-  Calibration calibration;               ///< the correction; identity/zero where not estimated
-  std::optional<MagFit> mag;             ///< when the magnetometer was fitted
-  std::optional<GyroBiasEstimate> gyro;  ///< when the gyro bias was estimated
-  std::optional<AccStaticFit> acc;       ///< when tried (acc->ok: applied)
+  Calibration calibration;                 ///< the correction; identity/zero where not estimated
+  std::optional<MagFit> mag;               ///< when the magnetometer was fitted
+  std::optional<GyroBiasEstimate> gyro;    ///< when the gyro bias was estimated
+  std::optional<AccStaticFit> acc;         ///< when tried (acc->ok: applied)
+  std::optional<GyroScaleFit> gyro_scale;  ///< when tried (gyro_scale->ok: applied)
 };
 
 /// Throws mimu::Error (the refusal of the part that failed, see FitMagnetometer and

@@ -17,6 +17,8 @@ io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
   if (r.gyro) {
     const calib::GyroBiasEstimate& g = *r.gyro;
     j["gyroscope"] = {{"bias_rad_s", io::ToJson(g.bias)}};
+    const bool scaled = r.gyro_scale && r.gyro_scale->ok;
+    if (scaled) j["gyroscope"]["scale"] = io::ToJson(r.gyro_scale->scale);
     io::Json intervals = io::Json::array();
     for (const auto& iv : g.intervals) {
       intervals.push_back({{"t_begin_s", iv.t_begin},
@@ -25,12 +27,17 @@ io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
                            {"bias_rad_s", io::ToJson(iv.bias)},
                            {"std_error_rad_s", io::ToJson(iv.std_error)}});
     }
-    diag["gyroscope"] = {{"bias_std_error_rad_s", io::ToJson(g.std_error)},
-                         {"static_samples", g.static_samples},
-                         {"max_interval_deviation_rad_s", g.max_deviation_rad_s},
-                         {"drift_rad_s_per_s", io::ToJson(g.drift_rad_s2)},
-                         {"scale_estimated", false},
-                         {"intervals", intervals}};
+    diag["gyroscope"] = {
+        {"bias_std_error_rad_s", io::ToJson(g.std_error)},
+        {"static_samples", g.static_samples},
+        {"max_interval_deviation_rad_s", g.max_deviation_rad_s},
+        {"drift_rad_s_per_s", io::ToJson(g.drift_rad_s2)},
+        {"scale_estimated", scaled},
+        {"scale_why_not", r.gyro_scale ? r.gyro_scale->why_not : ""},
+        {"scale_rotations", r.gyro_scale ? r.gyro_scale->rotations : 0},
+        {"scale_up_rms_before_deg", r.gyro_scale ? r.gyro_scale->rms_before_deg : 0.0},
+        {"scale_up_rms_after_deg", r.gyro_scale ? r.gyro_scale->rms_after_deg : 0.0},
+        {"intervals", intervals}};
   }
   if (r.acc) {
     if (r.acc->ok) j["accelerometer"] = all["accelerometer"];
@@ -81,8 +88,14 @@ std::string CalibrationSummary(const calib::CalibrationResult& r) {
     os.precision(4);
     os << "gyroscope bias [deg/s]: " << (g.bias * kRadToDeg).transpose() << " (± "
        << (g.std_error * kRadToDeg).maxCoeff() << ", " << g.intervals.size()
-       << " static intervals, largest deviation " << g.max_deviation_rad_s * kRadToDeg
-       << "); scale not estimated\n";
+       << " static intervals, largest deviation " << g.max_deviation_rad_s * kRadToDeg << "); ";
+    if (r.gyro_scale && r.gyro_scale->ok) {
+      os << "scale from " << r.gyro_scale->rotations << " rotations (up mismatch "
+         << r.gyro_scale->rms_before_deg << " -> " << r.gyro_scale->rms_after_deg << " deg)\n";
+    } else {
+      os << "scale not estimated ("
+         << (r.gyro_scale ? r.gyro_scale->why_not : std::string("--gyro-scale not given")) << ")\n";
+    }
   }
   if (r.acc) {
     os.precision(3);

@@ -114,9 +114,33 @@ TEST(CalibrateTest, SimulatedCalibrationScenarioRecoversTheTruth) {
     const Errors e = Compare(r.calibration, sim);
     Print("clean", seed, e);
     ASSERT_TRUE(r.acc.has_value() && r.acc->ok) << r.acc->why_not;
+    EXPECT_FALSE(r.gyro_scale.has_value());  // opt-in
     ExpectWithin(e, 1.0);
     EXPECT_LT(r.mag->norm_spread_after, r.mag->norm_spread_before);
   }
+}
+
+/// The gyro scale (opt-in) on a sensor with a large scale and misalignment error (2 %, 0.5 %
+/// off-diagonal): recovered to well below the error itself. With the default sensor (0.1 %,
+/// 0.1°) the error is of the order of the accelerometer's own misalignment against the gyro,
+/// which the up directions cannot separate from it (docs/tuning.md).
+TEST(CalibrateTest, GyroScaleFromRotationsBetweenPoses) {
+  sim::SimParams p = sim::DefaultSimParams(sim::Scenario::kCalibration);
+  Mat3 k;
+  k << 1.02, 0.005, -0.004, -0.003, 0.985, 0.005, 0.004, -0.005, 1.01;
+  p.sensor.gyroscope.sensitivity = k;
+  const sim::SimOutput sim = sim::RunScenario(sim::Scenario::kCalibration, 1, p);
+  CalibrateOptions opt;
+  opt.gyro_scale = true;
+  const CalibrationResult r = CalibrateFromLog(sim.imu, opt);
+  ASSERT_TRUE(r.gyro_scale.has_value() && r.gyro_scale->ok) << r.gyro_scale->why_not;
+  const Mat3& s_true = sim.true_calibration.gyr_scale;
+  const double err = (r.calibration.gyr_scale - s_true).cwiseAbs().maxCoeff();
+  const double err0 = (Mat3::Identity() - s_true).cwiseAbs().maxCoeff();
+  std::printf("gyro scale: largest entry error %.5f (identity %.5f), %d rotations\n", err, err0,
+              r.gyro_scale->rotations);
+  EXPECT_LT(err, 0.2 * err0);
+  EXPECT_LT(r.gyro_scale->rms_after_deg, r.gyro_scale->rms_before_deg);
 }
 
 /// 10 % of the samples magnetically disturbed: ten blocks, each 1 % of the log, with a constant
