@@ -1,4 +1,4 @@
-// mimu params: every parameter key of an estimator or of the simulator with its default and
+// mimu params: every parameter key of an estimator, the calibration tool or the simulator with its default and
 // allowed values, from the same field list that reads the params JSON (core/params.h), so the
 // listing cannot drift from what is read.
 #include <algorithm>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "apps/commands.h"
+#include "calib/calibrate.h"
 #include "core/error.h"
 #include "core/params_json.h"
 #include "eval/filter_config.h"
@@ -71,11 +72,12 @@ void ShowFilter(const ParamsOptions& o) {
 
 void Run(const ParamsOptions& o) {
   if (o.name == "smoother") return Show(smoother::SmootherParams(), o.json);
+  if (o.name == "calibrate") return Show(calib::CalibrateParams(), o.json);
   if (o.name == "simulate") {
     return Show(sim::DefaultSimParams(sim::ParseScenario(o.scenario)), o.json);
   }
   if (filters::FindFilterMethod(o.name)) return ShowFilter(o);
-  std::string known = "smoother, simulate";
+  std::string known = "smoother, calibrate, simulate";
   for (const std::string& m : filters::FilterMethodNames(filters::FilterMethods())) {
     known += ", " + m;
   }
@@ -87,7 +89,8 @@ void Register(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "params", "List the parameter keys (JSON paths) of an estimator or the simulator, with "
                 "defaults and allowed values");
-  cmd->add_option("name", opts->name, "smoother, a filter method (gda, iecf, ...), or simulate")
+  cmd->add_option("name", opts->name,
+                  "smoother, calibrate, a filter method (gda, iecf, ...), or simulate")
       ->required();
   cmd->add_option("--preset", opts->preset, "filter preset whose defaults are shown (paper)");
   cmd->add_option("--scenario", opts->scenario, "scenario whose defaults are shown (A)");
