@@ -280,34 +280,41 @@ bool FitEllipsoidAlgebraic(const std::vector<Vec3>& points, Vec3* b, Mat3* A, do
 
 namespace {
 
-/// One fit type (never kAuto).
-MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
-  MagFit fit;
+/// The finite readings, strided to max_samples; refuses too few samples and rotation about one
+/// axis only. Sets fit.samples, samples_used, second_axis.
+std::vector<Vec3> SelectReadings(const ImuLog& raw, MagFitType type, const MagFitParams& p,
+                                 MagFit* fit) {
   if (!raw.has_mag()) Refuse(type, "the log has no magnetometer");
-  // Finite readings, strided to max_samples.
   std::vector<int> finite;
   for (int i = 0; i < raw.size(); ++i) {
     if (raw.mag.row(i).allFinite()) finite.push_back(i);
   }
-  fit.samples = static_cast<int>(finite.size());
-  if (fit.samples < p.min_samples) {
-    Refuse(type, "too few samples (" + std::to_string(fit.samples) + " finite readings, " +
+  fit->samples = static_cast<int>(finite.size());
+  if (fit->samples < p.min_samples) {
+    Refuse(type, "too few samples (" + std::to_string(fit->samples) + " finite readings, " +
                      std::to_string(p.min_samples) + " needed)");
   }
-  const int stride = (fit.samples + p.max_samples - 1) / p.max_samples;
+  const int stride = (fit->samples + p.max_samples - 1) / p.max_samples;
   std::vector<Vec3> pts;
   for (size_t k = 0; k < finite.size(); k += stride) pts.push_back(raw.mag.row(finite[k]));
-  fit.samples_used = static_cast<int>(pts.size());
-
-  fit.second_axis = SecondRotationAxis(raw, p.slow_gyr_max_rad_s);
-  if (fit.second_axis < p.min_second_axis) {
+  fit->samples_used = static_cast<int>(pts.size());
+  fit->second_axis = SecondRotationAxis(raw, p.slow_gyr_max_rad_s);
+  if (fit->second_axis < p.min_second_axis) {
     Refuse(type, "rotation about one axis only (second rotation axis carries " +
-                     Fixed(100.0 * fit.second_axis, 2) + " % of the motion, " +
+                     Fixed(100.0 * fit->second_axis, 2) + " % of the motion, " +
                      Fixed(100.0 * p.min_second_axis, 2) +
                      " % needed): turn the sensor about a second axis");
   }
+  return pts;
+}
 
-  // Still or slow samples: up direction and reading.
+/// Still or slow samples (gyro below slow_gyr_max_rad_s, accelerometer norm near its median):
+/// the up direction and the reading at each, strided to max_samples.
+struct StillSamples {
+  std::vector<Vec3> up, mag;
+};
+
+StillSamples SelectStill(const ImuLog& raw, const MagFitParams& p) {
   std::vector<int> slow;
   std::vector<double> acc_norms;
   for (int i = 0; i < raw.size(); ++i) {
@@ -316,52 +323,60 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
       acc_norms.push_back(raw.acc.row(i).norm());
     }
   }
-  std::vector<Vec3> up, m_up;
-  if (!slow.empty()) {
-    const double med = Median(acc_norms);
-    std::vector<int> kept;
-    for (size_t k = 0; k < slow.size(); ++k) {
-      if (std::abs(acc_norms[k] - med) <= p.acc_norm_tolerance) kept.push_back(slow[k]);
-    }
-    const int dstride =
-        std::max<int>(1, (static_cast<int>(kept.size()) + p.max_samples - 1) / p.max_samples);
-    for (size_t k = 0; k < kept.size(); k += dstride) {
-      up.push_back(raw.acc.row(kept[k]).transpose().normalized());
-      m_up.push_back(raw.mag.row(kept[k]));
-    }
+  StillSamples still;
+  if (slow.empty()) return still;
+  const double med = Median(acc_norms);
+  std::vector<int> kept;
+  for (size_t k = 0; k < slow.size(); ++k) {
+    if (std::abs(acc_norms[k] - med) <= p.acc_norm_tolerance) kept.push_back(slow[k]);
   }
-  fit.gravity_coverage = DirectionCoverage(up);
+  const int dstride =
+      std::max<int>(1, (static_cast<int>(kept.size()) + p.max_samples - 1) / p.max_samples);
+  for (size_t k = 0; k < kept.size(); k += dstride) {
+    still.up.push_back(raw.acc.row(kept[k]).transpose().normalized());
+    still.mag.push_back(raw.mag.row(kept[k]));
+  }
+  return still;
+}
 
-  // Coverage of the raw readings about the sphere's centre, for the choice of "auto".
-  SphereFitParams sp;
-  sp.min_coverage = p.min_coverage_identity;
-  const SphereFit sphere = FitSphere(pts, sp);
-  const bool full_possible = static_cast<int>(up.size()) >= p.min_dip_samples &&
-                             fit.gravity_coverage >= p.min_gravity_coverage;
-  fit.type = type;
-  if (type == MagFitType::kFull && !full_possible) {
-    if (static_cast<int>(up.size()) < p.min_dip_samples) {
-      Refuse(type, "too few still or slow samples for the rotation and dip (" +
-                       std::to_string(up.size()) + ", " + std::to_string(p.min_dip_samples) +
-                       " needed)");
-    }
+[[noreturn]] void RefuseCoverage(MagFitType type, double coverage, const MagFitParams& p) {
+  Refuse(type, "direction coverage " + Fixed(coverage, 3) + " is below the " +
+                   Fixed(MinCoverage(type, p), 3) +
+                   " this fit type needs: turn the sensor through more orientations");
+}
+
+/// "full" needs enough still samples in distinct attitudes (gravity coverage).
+void CheckFullPossible(MagFitType type, const StillSamples& still, const MagFit& fit,
+                       const MagFitParams& p) {
+  if (type != MagFitType::kFull) return;
+  const int n = static_cast<int>(still.up.size());
+  if (n < p.min_dip_samples) {
+    Refuse(type, "too few still or slow samples for the rotation and dip (" + std::to_string(n) +
+                     ", " + std::to_string(p.min_dip_samples) + " needed)");
+  }
+  if (fit.gravity_coverage < p.min_gravity_coverage) {
     Refuse(type,
            "the still samples' attitudes are too alike to fix the rotation (gravity "
            "coverage " +
                Fixed(fit.gravity_coverage, 3) + ", " + Fixed(p.min_gravity_coverage, 3) +
                " needed): hold it in several tilts");
   }
+}
 
-  // The coverage about the sphere's centre first: an ellipsoid through readings on a cone or a
-  // patch is not determined, and its algebraic start fails or wanders.
-  const auto refuse_coverage = [&](double cov) {
-    Refuse(type, "direction coverage " + Fixed(cov, 3) + " is below the " +
-                     Fixed(MinCoverage(type, p), 3) +
-                     " this fit type needs: turn the sensor through more orientations");
-  };
-  if (sphere.coverage < MinCoverage(type, p)) refuse_coverage(sphere.coverage);
+/// The parameter blocks of the refinement: hard iron b, A's free diagonal d = (A22, A33) (A11
+/// from trace 3) and off-diagonal o, the magnetometer-to-IMU rotation vector rho, dip (rad), F.
+struct EllipsoidBlocks {
+  Vec3 b = Vec3::Zero();
+  double d[2] = {1.0, 1.0};
+  double o[3] = {0.0, 0.0, 0.0};
+  double rho[3] = {0.0, 0.0, 0.0};
+  double dip = 0.0;
+  double F = 0.0;
+};
 
-  // Algebraic start.
+/// The algebraic start of `type` (the sphere's for identity); refuses when none exists.
+EllipsoidBlocks AlgebraicStart(const std::vector<Vec3>& pts, const StillSamples& still,
+                               MagFitType type, const SphereFit& sphere) {
   Vec3 b = sphere.center;
   Mat3 A = Mat3::Identity();
   double F = sphere.radius;
@@ -376,48 +391,110 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
            "no ellipsoid fits the readings (algebraic start failed): too few distinct "
            "orientations");
   }
-
-  // Ceres refinement.
-  double d[2] = {A(1, 1), A(2, 2)};
-  double o[3] = {A(0, 1), A(0, 2), A(1, 2)};
-  double rho[3] = {0.0, 0.0, 0.0};
-  double dip = 0.0;
-  const double f0 = F;
+  EllipsoidBlocks e;
+  e.b = b;
+  e.d[0] = A(1, 1);
+  e.d[1] = A(2, 2);
+  e.o[0] = A(0, 1);
+  e.o[1] = A(0, 2);
+  e.o[2] = A(1, 2);
+  e.F = F;
   if (type == MagFitType::kFull) {
     // Start of the dip: the mean at the still samples with the start calibration, R = I.
     std::vector<Vec3> mc;
-    for (const Vec3& m : m_up) mc.push_back(A * (m - b));
-    dip = MeanStd(Dips(up, mc)).mean * kDegToRad;
+    for (const Vec3& m : still.mag) mc.push_back(A * (m - b));
+    e.dip = MeanStd(Dips(still.up, mc)).mean * kDegToRad;
   }
+  return e;
+}
+
+/// Standard errors from J'J of the free blocks, each residual group (norm residuals first, then
+/// the dip residuals) scaled by its own residual variance. Sets the fit's *_std fields.
+void StandardErrors(ceres::Problem* problem, const std::vector<double*>& free_blocks,
+                    int n_norm, MagFitType type, MagFit* fit) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = free_blocks;
+  std::vector<double> res;
+  ceres::CRSMatrix J;
+  problem->Evaluate(eo, nullptr, &res, nullptr, &J);
+  const int np = J.num_cols;
+  double ss[2] = {0.0, 0.0};
+  for (size_t r = 0; r < res.size(); ++r)
+    ss[r < static_cast<size_t>(n_norm) ? 0 : 1] += res[r] * res[r];
+  const int n_dip = static_cast<int>(res.size()) - n_norm;
+  const double var[2] = {ss[0] / std::max(1, n_norm - np), ss[1] / std::max(1, n_dip - 4)};
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(np, np);
+  Eigen::VectorXd row(np);
+  for (int r = 0; r < J.num_rows; ++r) {
+    row.setZero();
+    for (int k = J.rows[r]; k < J.rows[r + 1]; ++k) row(J.cols[k]) = J.values[k];
+    const double w = var[r < n_norm ? 0 : 1];
+    if (w > 0.0) H += row * row.transpose() / w;
+  }
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(H);
+  if (!lu.isInvertible()) return;
+  const Eigen::MatrixXd C = lu.inverse();
+  int col = 3;
+  for (int i = 0; i < 3; ++i) fit->hard_iron_std(i) = std::sqrt(C(i, i));
+  if (type != MagFitType::kIdentity) {
+    const double v22 = C(col, col), v33 = C(col + 1, col + 1), c23 = C(col, col + 1);
+    fit->soft_iron_std(1, 1) = std::sqrt(v22);
+    fit->soft_iron_std(2, 2) = std::sqrt(v33);
+    fit->soft_iron_std(0, 0) = std::sqrt(std::max(0.0, v22 + v33 + 2.0 * c23));
+    col += 2;
+    if (type != MagFitType::kDiagonal) {
+      const double s12 = std::sqrt(C(col, col)), s13 = std::sqrt(C(col + 1, col + 1)),
+                   s23 = std::sqrt(C(col + 2, col + 2));
+      fit->soft_iron_std(0, 1) = fit->soft_iron_std(1, 0) = s12;
+      fit->soft_iron_std(0, 2) = fit->soft_iron_std(2, 0) = s13;
+      fit->soft_iron_std(1, 2) = fit->soft_iron_std(2, 1) = s23;
+      col += 3;
+    }
+  }
+  fit->field_magnitude_std = std::sqrt(C(col, col));
+  ++col;
+  if (type == MagFitType::kFull) {
+    for (int i = 0; i < 3; ++i) fit->rotation_std_deg(i) = std::sqrt(C(col + i, col + i)) * kRadToDeg;
+    fit->dip_std_deg = std::sqrt(C(col + 3, col + 3)) * kRadToDeg;
+  }
+}
+
+/// Ceres refinement of the blocks on the norm residuals (and, for "full", the dip residuals of
+/// the still samples), robust (Cauchy); then the standard errors and the estimates into `fit`.
+void Refine(const std::vector<Vec3>& pts, const StillSamples& still, MagFitType type,
+            const MagFitParams& p, EllipsoidBlocks* e, MagFit* fit) {
+  const double f0 = e->F;
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(po);
   for (const Vec3& m : pts) {
     problem.AddResidualBlock(NormResidual::Create(m, 1.0 / f0),
-                             new ceres::CauchyLoss(p.norm_loss_scale), b.data(), d, o, &F);
+                             new ceres::CauchyLoss(p.norm_loss_scale), e->b.data(), e->d, e->o,
+                             &e->F);
   }
   if (type == MagFitType::kFull) {
-    for (size_t k = 0; k < up.size(); ++k) {
-      problem.AddResidualBlock(DipResidual::Create(up[k], m_up[k]),
-                               new ceres::CauchyLoss(p.dip_loss_scale), b.data(), d, o, rho, &dip);
+    for (size_t k = 0; k < still.up.size(); ++k) {
+      problem.AddResidualBlock(DipResidual::Create(still.up[k], still.mag[k]),
+                               new ceres::CauchyLoss(p.dip_loss_scale), e->b.data(), e->d, e->o,
+                               e->rho, &e->dip);
     }
-    fit.dip_samples = static_cast<int>(up.size());
+    fit->dip_samples = static_cast<int>(still.up.size());
   }
-  std::vector<double*> free_blocks = {b.data()};
+  std::vector<double*> free_blocks = {e->b.data()};
   if (type == MagFitType::kIdentity) {
-    problem.SetParameterBlockConstant(d);
-    problem.SetParameterBlockConstant(o);
+    problem.SetParameterBlockConstant(e->d);
+    problem.SetParameterBlockConstant(e->o);
   } else if (type == MagFitType::kDiagonal) {
-    problem.SetParameterBlockConstant(o);
-    free_blocks.push_back(d);
+    problem.SetParameterBlockConstant(e->o);
+    free_blocks.push_back(e->d);
   } else {
-    free_blocks.push_back(d);
-    free_blocks.push_back(o);
+    free_blocks.push_back(e->d);
+    free_blocks.push_back(e->o);
   }
-  free_blocks.push_back(&F);
+  free_blocks.push_back(&e->F);
   if (type == MagFitType::kFull) {
-    free_blocks.push_back(rho);
-    free_blocks.push_back(&dip);
+    free_blocks.push_back(e->rho);
+    free_blocks.push_back(&e->dip);
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
@@ -426,75 +503,30 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  fit.ceres_brief_report = summary.BriefReport();
-  if (!summary.IsSolutionUsable() || !(F > 0.0)) {
+  fit->ceres_brief_report = summary.BriefReport();
+  if (!summary.IsSolutionUsable() || !(e->F > 0.0)) {
     Refuse(type, "the refinement did not converge (" + summary.message + ")");
   }
-  A = SoftIron(d, o);
+  const Mat3 A = SoftIron(e->d, e->o);
   if (!A.allFinite()) Refuse(type, "the refinement diverged");
-
-  // Standard errors from J'J, each residual group scaled by its own residual variance.
-  {
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = free_blocks;
-    std::vector<double> res;
-    ceres::CRSMatrix J;
-    problem.Evaluate(eo, nullptr, &res, nullptr, &J);
-    const int n_norm = static_cast<int>(pts.size());
-    const int np = J.num_cols;
-    double ss[2] = {0.0, 0.0};
-    for (size_t r = 0; r < res.size(); ++r)
-      ss[r < static_cast<size_t>(n_norm) ? 0 : 1] += res[r] * res[r];
-    const int n_dip = static_cast<int>(res.size()) - n_norm;
-    const double var[2] = {ss[0] / std::max(1, n_norm - np), ss[1] / std::max(1, n_dip - 4)};
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(np, np);
-    Eigen::VectorXd row(np);
-    for (int r = 0; r < J.num_rows; ++r) {
-      row.setZero();
-      for (int k = J.rows[r]; k < J.rows[r + 1]; ++k) row(J.cols[k]) = J.values[k];
-      const double w = var[r < n_norm ? 0 : 1];
-      if (w > 0.0) H += row * row.transpose() / w;
-    }
-    const Eigen::FullPivLU<Eigen::MatrixXd> lu(H);
-    if (lu.isInvertible()) {
-      const Eigen::MatrixXd C = lu.inverse();
-      int col = 3;
-      for (int i = 0; i < 3; ++i) fit.hard_iron_std(i) = std::sqrt(C(i, i));
-      if (type != MagFitType::kIdentity) {
-        const double v22 = C(col, col), v33 = C(col + 1, col + 1), c23 = C(col, col + 1);
-        fit.soft_iron_std(1, 1) = std::sqrt(v22);
-        fit.soft_iron_std(2, 2) = std::sqrt(v33);
-        fit.soft_iron_std(0, 0) = std::sqrt(std::max(0.0, v22 + v33 + 2.0 * c23));
-        col += 2;
-        if (type != MagFitType::kDiagonal) {
-          const double s12 = std::sqrt(C(col, col)), s13 = std::sqrt(C(col + 1, col + 1)),
-                       s23 = std::sqrt(C(col + 2, col + 2));
-          fit.soft_iron_std(0, 1) = fit.soft_iron_std(1, 0) = s12;
-          fit.soft_iron_std(0, 2) = fit.soft_iron_std(2, 0) = s13;
-          fit.soft_iron_std(1, 2) = fit.soft_iron_std(2, 1) = s23;
-          col += 3;
-        }
-      }
-      fit.field_magnitude_std = std::sqrt(C(col, col));
-      ++col;
-      if (type == MagFitType::kFull) {
-        for (int i = 0; i < 3; ++i)
-          fit.rotation_std_deg(i) = std::sqrt(C(col + i, col + i)) * kRadToDeg;
-        fit.dip_std_deg = std::sqrt(C(col + 3, col + 3)) * kRadToDeg;
-      }
-    }
-  }
-
-  fit.hard_iron = b;
-  fit.soft_iron = A;
-  fit.field_magnitude = F;
+  StandardErrors(&problem, free_blocks, static_cast<int>(pts.size()), type, fit);
+  fit->hard_iron = e->b;
+  fit->soft_iron = A;
+  fit->field_magnitude = e->F;
   if (type == MagFitType::kFull) {
-    fit.q_imu_mag = QuatExp(Vec3(rho[0], rho[1], rho[2]));
-    fit.dip_deg = dip * kRadToDeg;
-    fit.dip_known = true;
+    fit->q_imu_mag = QuatExp(Vec3(e->rho[0], e->rho[1], e->rho[2]));
+    fit->dip_deg = e->dip * kRadToDeg;
+    fit->dip_known = true;
   }
+}
 
-  // Diagnostics on the used readings.
+/// Norm and dip spreads before/after, residual RMS, down-weighted fraction and coverage of the
+/// calibrated readings; the dip from the still samples unless "full" estimated it.
+void Diagnose(const std::vector<Vec3>& pts, const StillSamples& still, MagFitType type,
+              const MagFitParams& p, MagFit* fit) {
+  const Mat3& A = fit->soft_iron;
+  const Vec3& b = fit->hard_iron;
+  const double F = fit->field_magnitude;
   std::vector<double> before, after;
   std::vector<Vec3> dirs;
   double ss = 0.0;
@@ -509,42 +541,68 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
     down += std::abs(r) > p.norm_loss_scale ? 1 : 0;
   }
   const Spread sb = MeanStd(before), sa = MeanStd(after);
-  fit.norm_spread_before = sb.std / sb.mean;
-  fit.norm_spread_after = sa.std / sa.mean;
-  fit.residual_rms = std::sqrt(ss / static_cast<double>(pts.size()));
-  fit.downweighted_fraction = static_cast<double>(down) / static_cast<double>(pts.size());
-  fit.coverage = DirectionCoverage(dirs);
-  if (!up.empty()) {
-    const Mat3 M = QuatToMatrix(fit.q_imu_mag) * A;
-    std::vector<Vec3> mc;
-    for (const Vec3& m : m_up) mc.push_back(M * (m - b));
-    const std::vector<double> dips_after = Dips(up, mc);
-    fit.dip_spread_before_deg = MeanStd(Dips(up, m_up)).std;
-    fit.dip_spread_after_deg = MeanStd(dips_after).std;
-    if (type != MagFitType::kFull) {
-      fit.dip_deg = Median(dips_after);
-      fit.dip_known = true;
-    }
+  fit->norm_spread_before = sb.std / sb.mean;
+  fit->norm_spread_after = sa.std / sa.mean;
+  fit->residual_rms = std::sqrt(ss / static_cast<double>(pts.size()));
+  fit->downweighted_fraction = static_cast<double>(down) / static_cast<double>(pts.size());
+  fit->coverage = DirectionCoverage(dirs);
+  if (still.up.empty()) return;
+  const Mat3 M = QuatToMatrix(fit->q_imu_mag) * A;
+  std::vector<Vec3> mc;
+  for (const Vec3& m : still.mag) mc.push_back(M * (m - b));
+  const std::vector<double> dips_after = Dips(still.up, mc);
+  fit->dip_spread_before_deg = MeanStd(Dips(still.up, still.mag)).std;
+  fit->dip_spread_after_deg = MeanStd(dips_after).std;
+  if (type != MagFitType::kFull) {
+    fit->dip_deg = Median(dips_after);
+    fit->dip_known = true;
   }
+}
 
+/// Refusals and warnings on the finished fit: coverage of the calibrated readings, the
+/// condition of A, the down-weighted share.
+void CheckFinishedFit(MagFitType type, const MagFitParams& p, MagFit* fit) {
   const double need = MinCoverage(type, p);
-  if (fit.coverage < need) refuse_coverage(fit.coverage);
-  if (fit.coverage < p.weak_coverage_factor * need) {
-    fit.warnings.push_back("direction coverage " + Fixed(fit.coverage, 3) +
-                           " is close to the minimum " + Fixed(need, 3) +
-                           ": the fit is weakly determined");
+  if (fit->coverage < need) RefuseCoverage(type, fit->coverage, p);
+  if (fit->coverage < p.weak_coverage_factor * need) {
+    fit->warnings.push_back("direction coverage " + Fixed(fit->coverage, 3) +
+                            " is close to the minimum " + Fixed(need, 3) +
+                            ": the fit is weakly determined");
   }
-  const Eigen::JacobiSVD<Mat3> svd(A);
-  fit.condition = svd.singularValues()(0) / svd.singularValues()(2);
-  if (!(fit.condition <= p.max_condition)) {
-    Refuse(type, "the soft iron A is near-singular (condition number " + Fixed(fit.condition, 1) +
-                     ", at most " + Fixed(p.max_condition, 1) + " allowed)");
+  const Eigen::JacobiSVD<Mat3> svd(fit->soft_iron);
+  fit->condition = svd.singularValues()(0) / svd.singularValues()(2);
+  if (!(fit->condition <= p.max_condition)) {
+    Refuse(type, "the soft iron A is near-singular (condition number " +
+                     Fixed(fit->condition, 1) + ", at most " + Fixed(p.max_condition, 1) +
+                     " allowed)");
   }
-  if (fit.downweighted_fraction > 0.3) {
-    fit.warnings.push_back(Fixed(100.0 * fit.downweighted_fraction, 1) +
-                           " % of the readings were down-weighted: much of the log may be "
-                           "magnetically disturbed");
+  if (fit->downweighted_fraction > 0.3) {
+    fit->warnings.push_back(Fixed(100.0 * fit->downweighted_fraction, 1) +
+                            " % of the readings were down-weighted: much of the log may be "
+                            "magnetically disturbed");
   }
+}
+
+/// One fit type (never kAuto): readings → still samples → coverage → algebraic start → Ceres
+/// refinement → diagnostics → final checks.
+MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
+  MagFit fit;
+  const std::vector<Vec3> pts = SelectReadings(raw, type, p, &fit);
+  const StillSamples still = SelectStill(raw, p);
+  fit.gravity_coverage = DirectionCoverage(still.up);
+  // Coverage of the raw readings about the sphere's centre, for the choice of "auto".
+  SphereFitParams sp;
+  sp.min_coverage = p.min_coverage_identity;
+  const SphereFit sphere = FitSphere(pts, sp);
+  fit.type = type;
+  CheckFullPossible(type, still, fit, p);
+  // The coverage about the sphere's centre first: an ellipsoid through readings on a cone or a
+  // patch is not determined, and its algebraic start fails or wanders.
+  if (sphere.coverage < MinCoverage(type, p)) RefuseCoverage(type, sphere.coverage, p);
+  EllipsoidBlocks e = AlgebraicStart(pts, still, type, sphere);
+  Refine(pts, still, type, p, &e, &fit);
+  Diagnose(pts, still, type, p, &fit);
+  CheckFinishedFit(type, p, &fit);
   return fit;
 }
 
