@@ -19,6 +19,8 @@ struct ApplyOptions {
 };
 
 void Run(const ApplyOptions& o) {
+  RefuseOverwritingInput(o.input, o.out);
+  RefuseOverwritingInput(o.calibration, o.out);
   const ImuLog raw = io::ReadImuAny(o.input);
   const Calibration c = io::CalibrationFromJson(io::ReadJsonFile(o.calibration), o.calibration);
   io::WriteImuCsv(o.out, c.Apply(raw));

@@ -29,6 +29,8 @@ struct CalibrateCliOptions {
 };
 
 void Run(const CalibrateCliOptions& o) {
+  RefuseOverwritingInput(o.input, o.out);
+  if (!o.params.empty()) RefuseOverwritingInput(o.params, o.out);
   calib::CalibrateParams params;
   if (!o.params.empty()) {
     params = io::ParamsFromJson<calib::CalibrateParams>(io::ReadJsonFile(o.params),

@@ -7,10 +7,13 @@
 #define MIMU_APPS_COMMANDS_H_
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "core/error.h"
 
 namespace mimu::apps {
 
@@ -20,6 +23,16 @@ using RegisterFn = void (*)(CLI::App& app);
 inline std::vector<std::pair<std::string, RegisterFn>>& CommandRegistry() {
   static std::vector<std::pair<std::string, RegisterFn>> registry;
   return registry;
+}
+
+/// Throws mimu::Error when `out` names the same file as `input` (an output must never replace
+/// the input it is computed from).
+inline void RefuseOverwritingInput(const std::string& input, const std::string& out) {
+  std::error_code ec;
+  if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(input, out, ec)) {
+    throw Error(out + ": the output would overwrite the input " + input +
+                "; choose another --out");
+  }
 }
 
 struct CommandRegistrar {

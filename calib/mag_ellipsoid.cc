@@ -597,8 +597,19 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
   fit.type = type;
   CheckFullPossible(type, still, fit, p);
   // The coverage about the sphere's centre first: an ellipsoid through readings on a cone or a
-  // patch is not determined, and its algebraic start fails or wanders.
-  if (sphere.coverage < MinCoverage(type, p)) RefuseCoverage(type, sphere.coverage, p);
+  // patch is not determined, and its algebraic start fails or wanders. Over all readings, not
+  // the sphere fit's kept ones: on a strong ellipsoid those are only a band near the mean
+  // radius, and a well-covered log would be refused.
+  std::vector<Vec3> dirs;
+  dirs.reserve(pts.size());
+  for (const Vec3& m : pts) {
+    const Vec3 r = m - sphere.center;
+    if (r.norm() > 0.0) dirs.push_back(r.normalized());
+  }
+  const double coverage_about_centre = DirectionCoverage(dirs);
+  if (coverage_about_centre < MinCoverage(type, p)) {
+    RefuseCoverage(type, coverage_about_centre, p);
+  }
   EllipsoidBlocks e = AlgebraicStart(pts, still, type, sphere);
   Refine(pts, still, type, p, &e, &fit);
   Diagnose(pts, still, type, p, &fit);
@@ -611,13 +622,16 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
 MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
   io::CheckParams(p, "magnetometer fit params");
   if (type != MagFitType::kAuto) return FitOneType(raw, type, p);
+  if (!raw.has_mag()) {
+    throw Error("magnetometer fit 'auto' refused: the log has no magnetometer (pass --no-mag)");
+  }
   // The richest type first; each refusal hands over to the next poorer one.
   std::string first_refusal;
   for (MagFitType t :
        {MagFitType::kFull, MagFitType::kSymmetric, MagFitType::kDiagonal, MagFitType::kIdentity}) {
     try {
       MagFit fit = FitOneType(raw, t, p);
-      if (!first_refusal.empty() && t != MagFitType::kSymmetric) {
+      if (!first_refusal.empty()) {
         fit.warnings.push_back("auto fell back to '" + std::string(MagFitTypeName(t)) +
                                "': " + first_refusal);
       }

@@ -60,7 +60,7 @@ struct MagFitParams {
   int min_samples = 200;
   /// At most this many readings enter the norm residuals (and as many the dip residuals),
   /// evenly strided; default 20000: the parameters' standard errors are then far below the
-  /// targets, and 100 000 samples calibrate in well under a second.
+  /// targets, at a bounded cost (docs/tuning.md, Calibration: runtime).
   int max_samples = 20000;
   /// Smallest direction coverage (calib/mag_sphere.h DirectionCoverage: 1/3 uniform, 0 on one
   /// circle) of the calibrated field directions per fit type. More unknowns need more of the
@@ -89,7 +89,7 @@ struct MagFitParams {
   /// Refuse when A's condition number (largest / smallest singular value) exceeds this;
   /// default 5 (a soft iron that strong means readings near saturation or a wrong model).
   double max_condition = 5.0;
-  /// Ceres iterations; default 50 (converges in 5–15 from the algebraic start).
+  /// Ceres iterations; default 50 (the algebraic start is close, so few are needed).
   int max_iterations = 50;
 
   template <class V>
@@ -119,7 +119,7 @@ struct MagFit {
   Mat3 soft_iron = Mat3::Identity();        ///< A, symmetric, trace 3
   Quat q_imu_mag = Quat::Identity();        ///< R_imu_mag (identity unless type is full)
   double field_magnitude = 0.0;             ///< F, input unit (after trace(A) = 3)
-  double dip_deg = 0.0;    ///< dip; full: estimated jointly; otherwise the mean at still samples
+  double dip_deg = 0.0;    ///< dip; full: estimated jointly; otherwise the median at still samples
   bool dip_known = false;  ///< false when the log has no still or slow samples
 
   // Diagnostics.
@@ -140,7 +140,10 @@ struct MagFit {
   Vec3 hard_iron_std = Vec3::Zero();
   Mat3 soft_iron_std = Mat3::Zero();
   double field_magnitude_std = 0.0;
-  Vec3 rotation_std_deg = Vec3::Zero();  ///< rotation-vector components of R_imu_mag
+  /// Rotation-vector components of R_imu_mag. R_imu_mag is found relative to the calibrated
+  /// accelerometer's axes (its static fit has a symmetric scale, so an accelerometer
+  /// misalignment against the IMU frame passes into R_imu_mag), and this error leaves that out.
+  Vec3 rotation_std_deg = Vec3::Zero();
   double dip_std_deg = 0.0;
   std::vector<std::string> warnings;  ///< determined, but weakly
   std::string ceres_brief_report;

@@ -51,6 +51,9 @@ io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
   if (r.mag) {
     const calib::MagFit& m = *r.mag;
     j["magnetometer"] = all["magnetometer"];
+    // An unknown dip (no still samples) is left out rather than written as 0, which readers
+    // of the calibration JSON would take as a dip of 0° (the magnetic equator).
+    if (!m.dip_known) j["magnetometer"].erase("dip_deg");
     diag["magnetometer"] = {{"fit_type", calib::MagFitTypeName(m.type)},
                             {"samples", m.samples},
                             {"samples_used", m.samples_used},
@@ -114,7 +117,8 @@ std::string CalibrationSummary(const calib::CalibrationResult& r) {
        << 100 * m.norm_spread_before << " % -> " << 100 * m.norm_spread_after << " %, dip spread "
        << m.dip_spread_before_deg << " -> " << m.dip_spread_after_deg << " deg, coverage "
        << m.coverage << ", down-weighted " << 100 * m.downweighted_fraction << " %\n  field "
-       << m.field_magnitude << ", dip " << m.dip_deg << " deg"
+       << m.field_magnitude << ", dip "
+       << (m.dip_known ? std::to_string(m.dip_deg) + " deg" : "unknown (no still samples)")
        << (m.type == calib::MagFitType::kFull ? ", rotation to IMU " : ", rotation not estimated");
     if (m.type == calib::MagFitType::kFull)
       os << AngleBetween(m.q_imu_mag, Quat::Identity()) * kRadToDeg << " deg";

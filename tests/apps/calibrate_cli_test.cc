@@ -114,6 +114,23 @@ TEST_F(CalibrateCliTest, CalibrateAndApplyOnASimulatedLog) {
   EXPECT_LT(std::sqrt(ss / out.size()) * kRadToDeg, std::hypot(0.3, 0.32));
 }
 
+TEST_F(CalibrateCliTest, AnOutputNeverReplacesItsInput) {
+  const std::string sim = dir_ + "/sim";
+  ASSERT_EQ(RunMimu(dir_, "simulate --scenario calibration --seed 1 --out-dir '" + sim + "'").code,
+            0);
+  const std::string imu = sim + "/imu.csv", truth = sim + "/truth.json";
+  const std::string before = testing::ReadText(imu);
+  testing::ExpectOneLineErrors(
+      dir_, {{"calibrate --input '" + imu + "' --out '" + imu + "'", "would overwrite the input"},
+             {"apply-calibration --input '" + imu + "' --calibration '" + truth + "' --out '" +
+                  imu + "'",
+              "would overwrite the input"},
+             {"apply-calibration --input '" + imu + "' --calibration '" + truth + "' --out '" +
+                  truth + "'",
+              "would overwrite the input"}});
+  EXPECT_EQ(testing::ReadText(imu), before);  // byte for byte
+}
+
 TEST_F(CalibrateCliTest, RefusalsNameWhatIsMissingAndWriteNothing) {
   // Rotation about the vertical only, 20 s, never at rest.
   const std::string spin = dir_ + "/spin.csv";

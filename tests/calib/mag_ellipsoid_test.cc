@@ -83,6 +83,23 @@ TEST(MagEllipsoidTest, EachFitTypeRecoversItsModel) {
   }
 }
 
+TEST(MagEllipsoidTest, StrongSoftIronOnAWellCoveredLogIsFitted) {
+  // Axis ratios 1.6 and 3.1 (condition numbers below max_condition = 5), directions uniform on
+  // the sphere. The coverage pre-check once looked only at the readings the trimmed sphere fit
+  // keeps, a band near the mean radius, and refused these (coverage 0.110 and 0.018).
+  const Mat3 R = QuatToMatrix(QuatFromEulerZyx(0.3, -0.2, 0.7));
+  for (const Vec3& axes : {Vec3(1.3, 1.0, 0.8125), Vec3(2.0, 1.0, 0.65)}) {
+    SCOPED_TRACE(axes.transpose());
+    const Mat3 D = R * axes.asDiagonal() * R.transpose();
+    const MagFit f = FitMagnetometer(Readings(D, 3000, 0.2, 5), MagFitType::kSymmetric);
+    EXPECT_EQ(f.type, MagFitType::kSymmetric);
+    EXPECT_LT((f.hard_iron - kB).norm(), 0.1);
+    EXPECT_LT((f.soft_iron - NormalisedA(D)).norm() / NormalisedA(D).norm(), 5e-3);
+    EXPECT_LT(f.norm_spread_after, 0.005);
+    EXPECT_GT(f.coverage, 0.2);  // of the calibrated directions: close to uniform's 1/3
+  }
+}
+
 TEST(MagEllipsoidTest, AutoPicksSymmetricWithoutStillSamplesAndRobustLossIgnoresOutliers) {
   Mat3 sym;
   sym << 1.08, 0.04, -0.03, 0.04, 0.93, 0.02, -0.03, 0.02, 1.01;
