@@ -5,6 +5,7 @@
 
 #include "calib/mag_ellipsoid.h"
 #include "calib/mag_sphere.h"
+#include "calib/static_intervals.h"
 #include "core/conventions.h"
 
 namespace mimu::calib {
@@ -14,16 +15,11 @@ AccStaticFit FitAccelerometerStatic(const ImuLog& raw, const StaticDetectionPara
   io::CheckParams(p, "accelerometer params");
   AccStaticFit fit;
   std::vector<Vec3> means, dirs;
-  if (raw.size() >= 2) {
-    const int trim = static_cast<int>(std::lround(p.edge_trim_s / raw.MeanDt()));
-    for (SampleInterval s : DetectStaticIntervals(raw, detection)) {
-      s.begin += trim;
-      s.end -= trim;
-      if (s.size() < 10) continue;
-      const Vec3 m = raw.acc.middleRows(s.begin, s.size()).colwise().mean().transpose();
-      means.push_back(m);
-      dirs.push_back(m.normalized());
-    }
+  for (const StaticInterval& iv : TrimmedStaticIntervals(raw, detection, p.edge_trim_s)) {
+    const SampleInterval& s = iv.trimmed;
+    const Vec3 m = raw.acc.middleRows(s.begin, s.size()).colwise().mean().transpose();
+    means.push_back(m);
+    dirs.push_back(m.normalized());
   }
   fit.poses = static_cast<int>(means.size());
   fit.coverage = DirectionCoverage(dirs);

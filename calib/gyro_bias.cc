@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "calib/static_intervals.h"
 #include "core/error.h"
 
 namespace mimu::calib {
@@ -11,14 +12,9 @@ namespace mimu::calib {
 GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const GyroBiasParams& params) {
   io::CheckParams(params, "gyroscope bias params");
   const StaticDetectionParams& detection = params.detection;
-  const std::vector<SampleInterval> found = DetectStaticIntervals(raw, detection);
   GyroBiasEstimate est;
-  const int trim =
-      raw.size() >= 2 ? static_cast<int>(std::lround(params.edge_trim_s / raw.MeanDt())) : 0;
-  for (SampleInterval s : found) {
-    s.begin += trim;
-    s.end -= trim;
-    if (s.size() < 10) continue;
+  for (const StaticInterval& si : TrimmedStaticIntervals(raw, detection, params.edge_trim_s)) {
+    const SampleInterval& s = si.trimmed;
     GyroBiasInterval iv;
     iv.t_begin = raw.t[s.begin];
     iv.t_end = raw.t[s.end - 1];

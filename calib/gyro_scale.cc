@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "calib/static_intervals.h"
 #include "core/conventions.h"
 
 namespace mimu::calib {
@@ -37,10 +38,6 @@ struct RotationResidual {
     for (int i = 0; i < 3; ++i) r[i] = T(u1_(i)) - pred(i);
     return true;
   }
-  static ceres::CostFunction* Create(std::vector<Vec3> w_dt, const Vec3& u0, const Vec3& u1) {
-    return new ceres::AutoDiffCostFunction<RotationResidual, 3, 9>(
-        new RotationResidual(std::move(w_dt), u0, u1));
-  }
   const std::vector<Vec3> w_dt_;
   const Vec3 u0_, u1_;
 };
@@ -59,15 +56,11 @@ GyroScaleFit FitGyroScale(const ImuLog& raw, const MatX3& acc, const Vec3& bias,
     fit.why_not = "too few samples";
     return fit;
   }
-  const int trim = static_cast<int>(std::lround(p.edge_trim_s / raw.MeanDt()));
   std::vector<SampleInterval> poses;
   std::vector<Vec3> up;
-  for (SampleInterval s : DetectStaticIntervals(raw, detection)) {
-    const SampleInterval full = s;
-    s.begin += trim;
-    s.end -= trim;
-    if (s.size() < 10) continue;
-    poses.push_back(full);
+  for (const StaticInterval& iv : TrimmedStaticIntervals(raw, detection, p.edge_trim_s)) {
+    const SampleInterval& s = iv.trimmed;
+    poses.push_back(iv.full);
     up.push_back(acc.middleRows(s.begin, s.size()).colwise().mean().transpose().normalized());
   }
   ceres::Problem problem;
