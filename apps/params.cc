@@ -46,8 +46,7 @@ void Show(const P& defaults, bool json) {
   }
 }
 
-/// A filter's keys: the edge's "preset" and "init_average_s" (eval/filter_config.h), then its
-/// Params struct's field list on the chosen preset's defaults.
+/// A filter's keys (eval/filter_config.h) on the chosen preset's defaults.
 void ShowFilter(const ParamsOptions& o) {
   const auto& presets = eval::FilterPresetChoices();
   const auto it = std::find_if(presets.begin(), presets.end(),
@@ -60,14 +59,7 @@ void ShowFilter(const ParamsOptions& o) {
     std::cout << eval::FilterConfigToJson(config).dump(2) << "\n";
     return;
   }
-  std::vector<io::ParamDoc> rows = {
-      {"preset", "\"" + o.preset + "\"", "paper | broad (read first: the defaults below)"},
-      {"init_average_s", io::Json(config.init_average_s).dump(),
-       io::AtLeast(0.0).Describe() + " (initial averaging window, s)"}};
-  const std::vector<io::ParamDoc> fields =
-      std::visit([](const auto& p) { return io::DescribeParams(p); }, config.params);
-  rows.insert(rows.end(), fields.begin(), fields.end());
-  Print(rows);
+  Print(eval::DescribeFilterParams(config.method, preset));
 }
 
 void Run(const ParamsOptions& o) {

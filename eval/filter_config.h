@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "core/params_json.h"
 #include "filters/filter.h"
@@ -23,6 +24,24 @@ namespace mimu::eval {
 
 /// The JSON names of the presets: "paper", "broad".
 const io::Choices<filters::FilterPreset>& FilterPresetChoices();
+
+/// The keys of a filter's params object beside its Params struct's, as a field list: read
+/// first, since the preset picks the defaults the other keys override.
+struct FilterEdgeParams {
+  filters::FilterPreset preset = filters::FilterPreset::kPaper;
+  double init_average_s = filters::FilterConfig().init_average_s;
+
+  template <class V>
+  void Visit(V& v) {
+    v.OneOf("preset", FilterPresetChoices(), &preset);
+    v("init_average_s", &init_average_s, io::AtLeast(0.0));
+  }
+};
+
+/// Every key of filter `method`'s params object with its default and range on `preset`'s
+/// defaults: the edge keys, then the Params struct's.
+std::vector<io::ParamDoc> DescribeFilterParams(filters::FilterMethod method,
+                                               filters::FilterPreset preset);
 
 /// The config of filter `method` (a filters::FilterMethodName) from its params object (null or
 /// {} = the paper's defaults). Throws mimu::Error on an unknown method (listing the known ones)
