@@ -30,8 +30,7 @@ inline std::vector<std::pair<std::string, RegisterFn>>& CommandRegistry() {
 inline void RefuseOverwritingInput(const std::string& input, const std::string& out) {
   std::error_code ec;
   if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(input, out, ec)) {
-    throw Error(out + ": the output would overwrite the input " + input +
-                "; choose another --out");
+    throw Error(out + ": the output would overwrite the input " + input + "; choose another --out");
   }
 }
 

@@ -107,8 +107,7 @@ void AddMethodOptions(CLI::App* cmd, MethodOptions* o) {
       ->delimiter(',');
   for (const auto& m : eval::EstimatorMethods()) {
     cmd->add_option("--params-" + m, o->params_files[m],
-                    "params JSON for " + m +
-                        " (keys: mimu params " + m + ")");
+                    "params JSON for " + m + " (keys: mimu params " + m + ")");
   }
   cmd->add_option("--json", o->json_out, "also write every figure to this JSON file");
 }

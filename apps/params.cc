@@ -1,6 +1,6 @@
-// mimu params: every parameter key of an estimator, the calibration tool or the simulator with its default and
-// allowed values, from the same field list that reads the params JSON (core/params.h), so the
-// listing cannot drift from what is read.
+// mimu params: every parameter key of an estimator, the calibration tool or the simulator with its
+// default and allowed values, from the same field list that reads the params JSON (core/params.h),
+// so the listing cannot drift from what is read.
 #include <algorithm>
 #include <iomanip>
 #include <iostream>
@@ -79,8 +79,9 @@ void Run(const ParamsOptions& o) {
 void Register(CLI::App& app) {
   auto opts = std::make_shared<ParamsOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "params", "List the parameter keys (JSON paths) of an estimator or the simulator, with "
-                "defaults and allowed values");
+      "params",
+      "List the parameter keys (JSON paths) of an estimator or the simulator, with "
+      "defaults and allowed values");
   cmd->add_option("name", opts->name,
                   "smoother, calibrate, a filter method (gda, iecf, ...), or simulate")
       ->required();

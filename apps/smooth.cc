@@ -24,8 +24,8 @@ void Run(const SmoothOptions& o) {
   }
   smoother::SmootherParams params =
       o.params.empty() ? smoother::SmootherParams()
-                       : io::ParamsFromJson<smoother::SmootherParams>(io::ReadJsonFile(o.params),
-                                                                      o.params + ": smoother params");
+                       : io::ParamsFromJson<smoother::SmootherParams>(
+                             io::ReadJsonFile(o.params), o.params + ": smoother params");
   if (!o.covariance.empty()) params.compute_covariance = true;
   const smoother::SmootherResult r = smoother::Smooth(log, params);
   // Every output is checked before the first is written, so a failure leaves none behind.
@@ -90,7 +90,8 @@ void Register(CLI::App& app) {
       "smooth", "Offline best-estimate orientation, gyro bias and magnetic disturbance");
   cmd->add_option("--input", opts->input, "IMU log (.csv or BROAD .mat)")->required();
   cmd->add_option("--calibration", opts->calibration, "calibration JSON applied first");
-  cmd->add_option("--params", opts->params, "smoother parameters JSON (keys: `mimu params smoother`)");
+  cmd->add_option("--params", opts->params,
+                  "smoother parameters JSON (keys: `mimu params smoother`)");
   cmd->add_option("--out", opts->out, "output trajectory CSV")->required();
   cmd->add_option("--summary", opts->summary, "output summary JSON");
   cmd->add_option("--covariance", opts->covariance,

@@ -2,9 +2,9 @@
 // one rest detector): at rest the raw gyro reads its bias plus white noise, so the bias of an
 // interval is its mean reading and its standard error the sample std over √n. The earth's
 // rotation (up to 0.004 °/s, projected differently in each pose) is left in: on a real log it
-// shifts each interval's bias by up to that and inflates the spread between intervals. The overall bias is the
-// sample-weighted mean of the intervals; the spread of the intervals about it and the slope of a
-// line through them against time show how much the bias drifted during the log.
+// shifts each interval's bias by up to that and inflates the spread between intervals. The overall
+// bias is the sample-weighted mean of the intervals; the spread of the intervals about it and the
+// slope of a line through them against time show how much the bias drifted during the log.
 #ifndef MIMU_CALIB_GYRO_BIAS_H_
 #define MIMU_CALIB_GYRO_BIAS_H_
 

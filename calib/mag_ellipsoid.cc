@@ -410,8 +410,8 @@ EllipsoidBlocks AlgebraicStart(const std::vector<Vec3>& pts, const StillSamples&
 
 /// Standard errors from J'J of the free blocks, each residual group (norm residuals first, then
 /// the dip residuals) scaled by its own residual variance. Sets the fit's *_std fields.
-void StandardErrors(ceres::Problem* problem, const std::vector<double*>& free_blocks,
-                    int n_norm, MagFitType type, MagFit* fit) {
+void StandardErrors(ceres::Problem* problem, const std::vector<double*>& free_blocks, int n_norm,
+                    MagFitType type, MagFit* fit) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = free_blocks;
   std::vector<double> res;
@@ -454,7 +454,8 @@ void StandardErrors(ceres::Problem* problem, const std::vector<double*>& free_bl
   fit->field_magnitude_std = std::sqrt(C(col, col));
   ++col;
   if (type == MagFitType::kFull) {
-    for (int i = 0; i < 3; ++i) fit->rotation_std_deg(i) = std::sqrt(C(col + i, col + i)) * kRadToDeg;
+    for (int i = 0; i < 3; ++i)
+      fit->rotation_std_deg(i) = std::sqrt(C(col + i, col + i)) * kRadToDeg;
     fit->dip_std_deg = std::sqrt(C(col + 3, col + 3)) * kRadToDeg;
   }
 }
@@ -572,9 +573,8 @@ void CheckFinishedFit(MagFitType type, const MagFitParams& p, MagFit* fit) {
   const Eigen::JacobiSVD<Mat3> svd(fit->soft_iron);
   fit->condition = svd.singularValues()(0) / svd.singularValues()(2);
   if (!(fit->condition <= p.max_condition)) {
-    Refuse(type, "the soft iron A is near-singular (condition number " +
-                     Fixed(fit->condition, 1) + ", at most " + Fixed(p.max_condition, 1) +
-                     " allowed)");
+    Refuse(type, "the soft iron A is near-singular (condition number " + Fixed(fit->condition, 1) +
+                     ", at most " + Fixed(p.max_condition, 1) + " allowed)");
   }
   if (fit->downweighted_fraction > 0.3) {
     fit->warnings.push_back(Fixed(100.0 * fit->downweighted_fraction, 1) +

@@ -35,8 +35,7 @@ std::string Range::Describe(bool integer) const {
 
 void ParamsChecker::operator()(const char* key, const double* v, const Range& range) {
   if (!range.Contains(*v)) {
-    throw Error(where_ + ": key '" + key + "' must be " + range.Describe() + ", got " +
-                Text(*v));
+    throw Error(where_ + ": key '" + key + "' must be " + range.Describe() + ", got " + Text(*v));
   }
 }
 

@@ -86,7 +86,6 @@ void CheckParams(const P& p, const std::string& where) {
   const_cast<P&>(p).Visit(c);  // the checker only reads the fields
 }
 
-
 }  // namespace mimu::io
 
 #endif  // MIMU_CORE_PARAMS_H_

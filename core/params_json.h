@@ -216,9 +216,8 @@ class ParamsDocumenter {
   template <class T>
   void operator()(const char* key, const T* v, const Range& range) {
     const bool integer = std::is_same_v<T, int>;
-    Add(key, v, range.Describe(integer) + (std::is_same_v<T, std::optional<double>>
-                                                ? ", or null"
-                                                : ""));
+    Add(key, v,
+        range.Describe(integer) + (std::is_same_v<T, std::optional<double>> ? ", or null" : ""));
   }
   template <class T>
   void OneOf(const char* key, const Choices<T>& choices, const T* v) {

@@ -1,9 +1,9 @@
 #include "eval/estimators.h"
 
 #include "core/error.h"
+#include "core/params_json.h"
 #include "eval/filter_config.h"
 #include "filters/filter.h"
-#include "core/params_json.h"
 #include "smoother/smoother.h"
 
 namespace mimu::eval {

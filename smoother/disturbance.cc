@@ -27,9 +27,11 @@ std::vector<bool> DetectMagDisturbance(const std::vector<double>& t,
   std::vector<double> score(n, 0.0);
   for (size_t i = 0; i < n; ++i) {
     double s = std::abs(norm[i] / norm_ref - 1.0) / p.norm_threshold_rel;
-    if (!dip.empty()) s = std::max(s, std::abs(dip[i] - dip_ref) / (p.dip_threshold_deg * kDegToRad));
+    if (!dip.empty())
+      s = std::max(s, std::abs(dip[i] - dip_ref) / (p.dip_threshold_deg * kDegToRad));
     if (!heading.empty() && (heading_checked.empty() || heading_checked[i])) {
-      s = std::max(s, std::abs(WrapAngle(heading[i] - heading_ref)) / (p.heading_threshold_deg * kDegToRad));
+      s = std::max(
+          s, std::abs(WrapAngle(heading[i] - heading_ref)) / (p.heading_threshold_deg * kDegToRad));
     }
     score[i] = s;
   }

@@ -269,7 +269,7 @@ struct SolverParams {
   /// Number of solves: the first with all magnetometer factors (robust), then detection and
   /// re-solves without the disturbed ones (default 2).
   int outer_iterations = 2;
-  int num_threads = 2;  ///< Ceres threads (default 2, this project's machines)
+  int num_threads = 2;   ///< Ceres threads (default 2, this project's machines)
   bool verbose = false;  ///< Ceres progress and detector statistics on the log
 
   template <class V>

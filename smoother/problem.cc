@@ -50,8 +50,8 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
     } else {
       problem->AddResidualBlock(GyroFactor::Create(k), nullptr, st.qk(i), st.qk(i + 1), bias);
     }
-    problem->AddResidualBlock(VelocityFactor::Create(k), nullptr, st.qk(i), st.vk(i),
-                              st.vk(i + 1), st.acc_bias);
+    problem->AddResidualBlock(VelocityFactor::Create(k), nullptr, st.qk(i), st.vk(i), st.vk(i + 1),
+                              st.acc_bias);
     problem->AddResidualBlock(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)),
                               new ceres::HuberLoss(vp.huber), st.vk(i));
     bool all_rest = true;
@@ -63,8 +63,7 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
   }
   // Gyro bias: weak prior on the first segment, random walk between segments.
   problem->AddResidualBlock(
-      Vec3Prior::Create(c->bias_prior_mean, 1.0 / p.gyroscope.bias_prior_sigma), nullptr,
-      st.bs(0));
+      Vec3Prior::Create(c->bias_prior_mean, 1.0 / p.gyroscope.bias_prior_sigma), nullptr, st.bs(0));
   const double rw_sigma = p.gyroscope.bias_random_walk * std::sqrt(p.bias_segment_s);
   for (int g = 0; g + 1 < c->nseg; ++g) {
     problem->AddResidualBlock(RandomWalkFactor::Create(1.0 / rw_sigma), nullptr, st.bs(g),
@@ -82,8 +81,8 @@ enum class FieldAction { kAllAxes, kHeadingOnly };
 void AddFullVector(Context* c, int i, double info, FieldAction action, ceres::Problem* problem) {
   State& st = c->st;
   const bool with_soft = c->soft_iron_on && st.knot_seg[i] < 0;
-  ceres::CostFunction* f = with_soft ? MagFullSoftFactor::Create(c->iv[i], info)
-                                     : MagFullFactor::Create(c->iv[i], info);
+  ceres::CostFunction* f =
+      with_soft ? MagFullSoftFactor::Create(c->iv[i], info) : MagFullFactor::Create(c->iv[i], info);
   if (action == FieldAction::kHeadingOnly) f = new HeadingOnlyJacobian(f);
   auto* loss = new ceres::CauchyLoss(c->p.magnetometer.cauchy);
   if (with_soft) {
@@ -188,8 +187,7 @@ void BuildProblem(Context* c, ceres::Problem* problem) {
   }
   if (!c->use_mag || n_mag == 0) {
     // 6-axis gauge: pin the heading of the first knot.
-    problem->AddResidualBlock(HeadingGauge::Create(st.Q(0), kHeadingGaugeInfo), nullptr,
-                              st.qk(0));
+    problem->AddResidualBlock(HeadingGauge::Create(st.Q(0), kHeadingGaugeInfo), nullptr, st.qk(0));
   }
 }
 

@@ -17,8 +17,8 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   p.Validate("Smooth()");
   log_in.Validate("smoother input");
   if (log_in.size() < kMinSamples) {
-    throw Error("smoother input: needs at least " + std::to_string(kMinSamples) +
-                " samples, got " + std::to_string(log_in.size()));
+    throw Error("smoother input: needs at least " + std::to_string(kMinSamples) + " samples, got " +
+                std::to_string(log_in.size()));
   }
   internal::Context c(p);
   internal::PrepareMagnetometer(log_in, &c);

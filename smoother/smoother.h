@@ -52,8 +52,8 @@ struct SmootherSummary {
   bool soft_iron_estimated = false;
   double mag_direction_coverage = 0.0;  ///< calib::DirectionCoverage of clean moving knots
   Vec3 acc_bias = Vec3::Zero();
-  Mat3 gyr_scale = Mat3::Zero();     ///< estimated S (zero unless gyroscope.scale_prior_sigma is set)
-  double mag_delay_s = 0.0;          ///< magnetometer latency compensated, s
+  Mat3 gyr_scale = Mat3::Zero();  ///< estimated S (zero unless gyroscope.scale_prior_sigma is set)
+  double mag_delay_s = 0.0;       ///< magnetometer latency compensated, s
   bool mag_delay_estimated = false;  ///< the latency was estimated from this log
   double mag_rejected_fraction = 0.0;
   double acc_disturbed_fraction = 0.0;

@@ -90,8 +90,8 @@ double MedianAt(const std::vector<double>& values, const std::vector<int>& idx) 
 }  // namespace
 
 int Context::SegmentOf(int s) const {
-  return std::min(nseg - 1, static_cast<int>(std::floor((log->t[s] - log->t[0]) /
-                                                        p.bias_segment_s)));
+  return std::min(nseg - 1,
+                  static_cast<int>(std::floor((log->t[s] - log->t[0]) / p.bias_segment_s)));
 }
 
 void PrepareMagnetometer(const ImuLog& log_in, Context* c) {
@@ -150,7 +150,8 @@ void Initialise(Context* c) {
   ImuLog init_log = *c->log;
   if (!c->use_mag) init_log.mag.resize(0, 3);
   if (c->use_mag) init_log.mag.rowwise() -= c->hard_iron_start.transpose();
-  const Trajectory init = filters::RunFilter(filters::DefaultFilterConfig(c->p.init_filter), init_log);
+  const Trajectory init =
+      filters::RunFilter(filters::DefaultFilterConfig(c->p.init_filter), init_log);
   State& st = c->st;
   for (int a = 0; a < 3; ++a) st.hard_iron[a] = c->hard_iron_start[a];
   st.q.resize(4 * c->nk);
@@ -190,8 +191,8 @@ std::vector<bool> DetectRest(const ImuLog& log, const RestParams& p) {
 void PreintegrateAll(Context* c) {
   c->iv.resize(c->ni);
   for (int i = 0; i < c->ni; ++i) {
-    c->iv[i] = Preintegrate(*c->log, c->knots[i], c->knots[i + 1],
-                            c->st.B(c->knot_bias_seg[i]), c->p.noise);
+    c->iv[i] = Preintegrate(*c->log, c->knots[i], c->knots[i + 1], c->st.B(c->knot_bias_seg[i]),
+                            c->p.noise);
   }
 }
 
@@ -296,14 +297,13 @@ void DetectDisturbances(int it, Context* c) {
     c->st.field[0] = c->F_ref;
     c->st.field[1] = c->dip_ref;
   }
-  c->mag_bad = DetectMagDisturbance(c->knot_t, kf.norm, kf.dip, kf.heading, c->heading_checked,
-                                    c->F_ref, c->dip_ref, heading_ref, m.disturbance,
-                                    &c->mag_score);
+  c->mag_bad =
+      DetectMagDisturbance(c->knot_t, kf.norm, kf.dip, kf.heading, c->heading_checked, c->F_ref,
+                           c->dip_ref, heading_ref, m.disturbance, &c->mag_score);
   if (m.segments.enabled) {
-    const Vec3 h_E = QuatFromYaw(-heading_ref) * Vec3(0.0, c->F_ref * std::cos(c->dip_ref),
-                                                      -c->F_ref * std::sin(c->dip_ref));
-    CompensateSegments(c->iv, c->knot_t, h_E, m.segments, c->p.solver.verbose, &c->mag_bad,
-                       &c->st);
+    const Vec3 h_E = QuatFromYaw(-heading_ref) *
+                     Vec3(0.0, c->F_ref * std::cos(c->dip_ref), -c->F_ref * std::sin(c->dip_ref));
+    CompensateSegments(c->iv, c->knot_t, h_E, m.segments, c->p.solver.verbose, &c->mag_bad, &c->st);
   }
   if (c->p.solver.verbose) LogDetectorStatistics(*c, kf, heading_ref);
 }
@@ -316,9 +316,9 @@ SmootherResult MakeResult(Context* cp) {
   summary.num_knots = c.nk;
   summary.initial_cost = c.initial_cost;
   summary.iterations = c.iterations;
-  result.trajectory = SampleTrajectory(*c.log, c.knots, c.knot_bias_seg, c.st, c.use_mag,
-                                       c.mag_bad, c.rest, c.p.accelerometer.disturbance_threshold,
-                                       &summary.acc_disturbed_fraction);
+  result.trajectory =
+      SampleTrajectory(*c.log, c.knots, c.knot_bias_seg, c.st, c.use_mag, c.mag_bad, c.rest,
+                       c.p.accelerometer.disturbance_threshold, &summary.acc_disturbed_fraction);
   const VecX& mag_dist = *result.trajectory.extra.Find("mag_disturbed");
   const VecX& rest_col = *result.trajectory.extra.Find("rest");
   const State& st = c.st;

@@ -48,12 +48,12 @@ struct Context {
   bool use_mag = false;                 ///< the magnetometer enters the problem
 
   // Discretise
-  int n = 0;                ///< samples
-  double dt = 0.0;          ///< mean sample interval, s
-  int interval = 0;         ///< knot interval, samples
-  std::vector<int> knots;   ///< knot sample indices (nk)
-  int nk = 0, ni = 0;       ///< knots, knot intervals (nk − 1)
-  int nseg = 0;             ///< gyro-bias segments
+  int n = 0;                       ///< samples
+  double dt = 0.0;                 ///< mean sample interval, s
+  int interval = 0;                ///< knot interval, samples
+  std::vector<int> knots;          ///< knot sample indices (nk)
+  int nk = 0, ni = 0;              ///< knots, knot intervals (nk − 1)
+  int nseg = 0;                    ///< gyro-bias segments
   std::vector<int> knot_bias_seg;  ///< bias segment of each knot interval (ni)
   std::vector<double> knot_t;      ///< time of each knot interval's first knot (ni)
 
@@ -68,25 +68,25 @@ struct Context {
   std::vector<KnotInterval> iv;  ///< ni
 
   // InitMagnetometer, DetectDisturbances
-  double F_ref = 0.0, dip_ref = 0.0;    ///< reference magnitude (mag units) and dip (rad)
-  std::vector<int> ref_idx;             ///< knot intervals in the reference window
-  std::vector<bool> heading_checked;    ///< knots whose heading is tested (ni)
-  std::vector<bool> mag_bad;            ///< disturbed knots (ni)
-  std::vector<double> mag_score;        ///< detector score per knot (1 = at threshold)
-  bool hard_iron_on = false;            ///< the joint hard iron is estimated
-  bool soft_iron_on = false;            ///< the joint soft iron is estimated
-  double mag_coverage = 0.0;            ///< coverage behind the last switch decision
+  double F_ref = 0.0, dip_ref = 0.0;  ///< reference magnitude (mag units) and dip (rad)
+  std::vector<int> ref_idx;           ///< knot intervals in the reference window
+  std::vector<bool> heading_checked;  ///< knots whose heading is tested (ni)
+  std::vector<bool> mag_bad;          ///< disturbed knots (ni)
+  std::vector<double> mag_score;      ///< detector score per knot (1 = at threshold)
+  bool hard_iron_on = false;          ///< the joint hard iron is estimated
+  bool soft_iron_on = false;          ///< the joint soft iron is estimated
+  double mag_coverage = 0.0;          ///< coverage behind the last switch decision
   /// Magnetometer error std per sample, mag units: noise_rel times the first reference
   /// magnitude (kept for every solve).
   double mag_sigma = 0.0;
 
   // BuildProblem, SolveProblem
   ceres::EigenQuaternionManifold quat_manifold;  ///< shared by the knots' quaternion blocks
-  ceres::Solver::Summary last;  ///< of the latest solve
-  double initial_cost = 0.0;    ///< of the first solve
-  int iterations = 0;           ///< summed over solves
+  ceres::Solver::Summary last;                   ///< of the latest solve
+  double initial_cost = 0.0;                     ///< of the first solve
+  int iterations = 0;                            ///< summed over solves
   double solve_time_s = 0.0;
-  std::vector<Mat3> knot_cov;   ///< per knot, when compute_covariance
+  std::vector<Mat3> knot_cov;  ///< per knot, when compute_covariance
 
   /// Bias segment of sample s.
   int SegmentOf(int s) const;

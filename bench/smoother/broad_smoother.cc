@@ -28,9 +28,9 @@
 //    difference between the magnetometer's north and the reference's.
 // --hard-iron additionally smooths 33_disturbed_attached_magnet_2cm (issue 5's hard-iron trial)
 // and 27_disturbed_phone_vibration_B (a phone on the sensor: a hard iron) with the joint hard-iron
-// estimate off and on (magnetometer.hard_iron.policy off / estimate), and, as a check of the premise rather than a
-// method, with the hard iron fitted against the reference orientation over the samples the
-// smoother kept, applied as a calibration (estimate off).
+// estimate off and on (magnetometer.hard_iron.policy off / estimate), and, as a check of the
+// premise rather than a method, with the hard iron fitted against the reference orientation over
+// the samples the smoother kept, applied as a calibration (estimate off).
 // --json OUT writes every figure, per trial, with the diagnostics under "diagnostics" when
 // --diagnostics is given.
 //
@@ -281,10 +281,9 @@ nlohmann::json HardIronTrial(const std::string& path, const std::string& hard_ir
 int Run(const Options& o) {
   if (o.runs < 1) throw mimu::Error("--runs must be >= 1");
   const mimu::smoother::SmootherParams params =
-      o.params.empty()
-          ? mimu::smoother::SmootherParams()
-          : mimu::io::ParamsFromJson<mimu::smoother::SmootherParams>(
-                mimu::io::ReadJsonFile(o.params), o.params + ": smoother params");
+      o.params.empty() ? mimu::smoother::SmootherParams()
+                       : mimu::io::ParamsFromJson<mimu::smoother::SmootherParams>(
+                             mimu::io::ReadJsonFile(o.params), o.params + ": smoother params");
   const std::string dir = mimu::eval::DefaultBroadDir();
 
   std::cout << "Smoother on BROAD (" << dir << "): RMSE in deg over movement == 1, as given; "

@@ -121,13 +121,13 @@ TEST_F(CalibrateCliTest, AnOutputNeverReplacesItsInput) {
   const std::string imu = sim + "/imu.csv", truth = sim + "/truth.json";
   const std::string before = testing::ReadText(imu);
   testing::ExpectOneLineErrors(
-      dir_, {{"calibrate --input '" + imu + "' --out '" + imu + "'", "would overwrite the input"},
-             {"apply-calibration --input '" + imu + "' --calibration '" + truth + "' --out '" +
-                  imu + "'",
-              "would overwrite the input"},
-             {"apply-calibration --input '" + imu + "' --calibration '" + truth + "' --out '" +
-                  truth + "'",
-              "would overwrite the input"}});
+      dir_,
+      {{"calibrate --input '" + imu + "' --out '" + imu + "'", "would overwrite the input"},
+       {"apply-calibration --input '" + imu + "' --calibration '" + truth + "' --out '" + imu + "'",
+        "would overwrite the input"},
+       {"apply-calibration --input '" + imu + "' --calibration '" + truth + "' --out '" + truth +
+            "'",
+        "would overwrite the input"}});
   EXPECT_EQ(testing::ReadText(imu), before);  // byte for byte
 }
 

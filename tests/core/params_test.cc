@@ -68,19 +68,37 @@ TEST(ParamsRangeTest, DescribeNamesTheRangeAsMessagesDo) {
 }
 
 TEST(ParamsRangeTest, ReaderRejectsOutOfRangeWithTheKeyPath) {
-  ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"gain", 0}}}}, "p"); },
-                      {"p.limits: key 'gain' must be a positive number, got 0"});
-  ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"count", 0}}}}, "p"); },
-                      {"p.limits: key 'count' must be an integer >= 1, got 0"});
-  ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"count", 1.5}}}}, "p"); },
-                      {"p.limits: key 'count' must be an integer >= 1"});
+  ExpectErrorContains(
+      [] {
+        ParamsFromJson<Tree>({{"limits", {{"gain", 0}}}}, "p");
+      },
+      {"p.limits: key 'gain' must be a positive number, got 0"});
+  ExpectErrorContains(
+      [] {
+        ParamsFromJson<Tree>({{"limits", {{"count", 0}}}}, "p");
+      },
+      {"p.limits: key 'count' must be an integer >= 1, got 0"});
+  ExpectErrorContains(
+      [] {
+        ParamsFromJson<Tree>({{"limits", {{"count", 1.5}}}}, "p");
+      },
+      {"p.limits: key 'count' must be an integer >= 1"});
   // Larger than an int holds: an error, not a silent wrap-around (4294967297 wraps to 1).
-  ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"count", 4294967297LL}}}}, "p"); },
-                      {"p.limits: key 'count' must be an integer >= 1"});
-  ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"scale", 1.0}}}}, "p"); },
-                      {"p.limits: key 'scale' must be in (-1, 1) or null, got 1"});
-  ExpectErrorContains([] { ParamsFromJson<Tree>({{"limits", {{"fraction", 0.0}}}}, "p"); },
-                      {"key 'fraction' must be in (0, 1]"});
+  ExpectErrorContains(
+      [] {
+        ParamsFromJson<Tree>({{"limits", {{"count", 4294967297LL}}}}, "p");
+      },
+      {"p.limits: key 'count' must be an integer >= 1"});
+  ExpectErrorContains(
+      [] {
+        ParamsFromJson<Tree>({{"limits", {{"scale", 1.0}}}}, "p");
+      },
+      {"p.limits: key 'scale' must be in (-1, 1) or null, got 1"});
+  ExpectErrorContains(
+      [] {
+        ParamsFromJson<Tree>({{"limits", {{"fraction", 0.0}}}}, "p");
+      },
+      {"key 'fraction' must be in (0, 1]"});
   // In range: read; null clears an optional.
   const Tree t = ParamsFromJson<Tree>(
       {{"limits", {{"gain", 2}, {"count", 1}, {"scale", -0.5}, {"fraction", 1.0}}}}, "p");

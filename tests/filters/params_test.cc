@@ -197,7 +197,8 @@ TEST(FilterParamsTest, MethodSpecificRanges) {
                   "p: key 'acc_markov_coeff' must be in [0, 1), got 1");
   ExpectReadError(dlkf, Json{{"mag_markov_coeff", -0.1}}, "p",
                   "p: key 'mag_markov_coeff' must be in [0");
-  ExpectReadError(dlkf, Json{{"acc_noise_g", 0.0}}, "p", "p: key 'acc_noise_g' must be a number >=");
+  ExpectReadError(dlkf, Json{{"acc_noise_g", 0.0}}, "p",
+                  "p: key 'acc_noise_g' must be a number >=");
   EkfParams ekf;
   ExpectReadError(ekf, Json{{"initial_quat_sigma", 0.0}}, "p",
                   "p: key 'initial_quat_sigma' must be a number >=");

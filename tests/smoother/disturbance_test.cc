@@ -244,7 +244,8 @@ TEST(SmootherSegmentTest, AttachedMagnetIsFittedAndItsKnotsReadmitted) {
   const Vec3 b(8.0, -12.0, 15.0);
   SegmentCase sc = MakeSegmentCase(1000, 100, 600, b, 0, 0, Vec3::Zero());
   std::vector<bool> bad = Range(1000, 100, 800);
-  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad, &sc.st);
+  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad,
+                               &sc.st);
   ASSERT_EQ(sc.st.seg_hi.size(), 3u);
   EXPECT_NEAR((Vec3(sc.st.seg_hi[0], sc.st.seg_hi[1], sc.st.seg_hi[2]) - b).norm(), 0.0, 1e-9);
   EXPECT_EQ(Runs(bad), "[600, 800) ");  // the clean tail stays rejected (no offset there)
@@ -255,7 +256,8 @@ TEST(SmootherSegmentTest, EarthFixedDisturbanceIsNotCompensated) {
   // A stationary magnet: a constant earth-frame field, a rotating offset in the sensor frame.
   SegmentCase sc = MakeSegmentCase(1000, 0, 0, Vec3::Zero(), 100, 600, Vec3(10.0, -15.0, 12.0));
   std::vector<bool> bad = Range(1000, 100, 600);
-  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad, &sc.st);
+  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad,
+                               &sc.st);
   EXPECT_TRUE(sc.st.seg_hi.empty());
   EXPECT_EQ(Runs(bad), "[100, 600) ");
 }
@@ -263,7 +265,8 @@ TEST(SmootherSegmentTest, EarthFixedDisturbanceIsNotCompensated) {
 TEST(SmootherSegmentTest, ShortRunsAreLeftAlone) {
   SegmentCase sc = MakeSegmentCase(400, 100, 200, Vec3(8.0, -12.0, 15.0), 0, 0, Vec3::Zero());
   std::vector<bool> bad = Range(400, 100, 200);  // 4 s < min_s
-  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad, &sc.st);
+  internal::CompensateSegments(sc.iv, sc.t, sc.h_E, SegmentParams(), /*verbose=*/false, &bad,
+                               &sc.st);
   EXPECT_TRUE(sc.st.seg_hi.empty());
   EXPECT_EQ(Runs(bad), "[100, 200) ");
 }

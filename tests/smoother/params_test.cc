@@ -35,15 +35,15 @@ bool Contains(const std::string& s, const std::string& part) {
 /// Every leaf changed to a valid non-default value; enums and optionals (null by default) by
 /// hand.
 io::Json AllChanged() {
-  return testing::AllLeavesChanged(
-      SmootherParams(), {{"magnetometer.mode", "full"},
-                         {"magnetometer.hard_iron.policy", "auto_coverage"},
-                         {"magnetometer.delay.fixed_s", -0.0123},
-                         {"magnetometer.reference.field_magnitude", 48.1},
-                         {"magnetometer.reference.dip_deg", 61.2},
-                         {"gyroscope.scale_prior_sigma", 0.003},
-                         {"accelerometer.bias_prior_sigma", 0.083},
-                         {"init_filter", "ekf"}});
+  return testing::AllLeavesChanged(SmootherParams(),
+                                   {{"magnetometer.mode", "full"},
+                                    {"magnetometer.hard_iron.policy", "auto_coverage"},
+                                    {"magnetometer.delay.fixed_s", -0.0123},
+                                    {"magnetometer.reference.field_magnitude", 48.1},
+                                    {"magnetometer.reference.dip_deg", 61.2},
+                                    {"gyroscope.scale_prior_sigma", 0.003},
+                                    {"accelerometer.bias_prior_sigma", 0.083},
+                                    {"init_filter", "ekf"}});
 }
 
 TEST(SmootherParamsTest, EveryKeyRoundTripsAndChangesAlone) {
@@ -78,9 +78,9 @@ TEST(SmootherParamsTest, DefaultsAndEmptyInput) {
   // "Estimate it" is an empty optional, written as null, never a magic 0: a dip of 0 can be
   // given.
   EXPECT_TRUE(defaults["magnetometer"]["reference"]["dip_deg"].is_null());
-  EXPECT_EQ(Read({{"magnetometer", {{"reference", {{"dip_deg", 0.0}}}}}})
-                .magnetometer.reference.dip_deg,
-            0.0);
+  EXPECT_EQ(
+      Read({{"magnetometer", {{"reference", {{"dip_deg", 0.0}}}}}}).magnetometer.reference.dip_deg,
+      0.0);
   EXPECT_FALSE(Read({{"magnetometer", {{"delay", {{"fixed_s", nullptr}}}}}})
                    .magnetometer.delay.fixed_s.has_value());
   // An integer where a number is expected is fine.
@@ -167,8 +167,9 @@ TEST(SmootherParamsTest, ValuesSetInCodeGetTheSameRangeErrors) {
     p.Validate("Smooth()");
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
-    EXPECT_TRUE(Contains(e.what(), "Smooth(): smoother params.magnetometer.disturbance: key "
-                                   "'hysteresis' must be in (0, 1]"))
+    EXPECT_TRUE(Contains(e.what(),
+                         "Smooth(): smoother params.magnetometer.disturbance: key "
+                         "'hysteresis' must be in (0, 1]"))
         << e.what();
   }
   p = SmootherParams();

@@ -27,10 +27,10 @@
 #include <vector>
 
 #include "core/conventions.h"
+#include "core/params_json.h"
 #include "eval/metrics.h"
 #include "sim/scenario_json.h"
 #include "sim/scenarios.h"
-#include "core/params_json.h"
 #include "smoother/smoother.h"
 
 namespace mimu::smoother {
@@ -158,11 +158,11 @@ TEST(SmootherSimTest, BRollPitchUnmovedByTheMagnet) {
 TEST(SmootherSimTest, BHeadingOnlyModeDecouplesEvenWithoutRejection) {
   // Rejection off (thresholds out of reach), as in the paper's Test B (Section 3.2): the
   // heading-only factor can still not tilt the estimate, the full-vector factor can.
-  const nlohmann::json no_rejection = {
-      {"magnetometer",
-       {{"disturbance",
-         {{"norm_threshold_rel", 100.0}, {"dip_threshold_deg", 180.0},
-          {"heading_threshold_deg", 180.0}}}}}};
+  const nlohmann::json no_rejection = {{"magnetometer",
+                                        {{"disturbance",
+                                          {{"norm_threshold_rel", 100.0},
+                                           {"dip_threshold_deg", 180.0},
+                                           {"heading_threshold_deg", 180.0}}}}}};
   nlohmann::json heading = no_rejection, full = no_rejection;
   heading["magnetometer"]["mode"] = "heading";
   full["magnetometer"]["mode"] = "full";
@@ -527,7 +527,8 @@ TEST(SmootherSimTest, SoftIronStaysOffWithoutRotation) {
   // found in review).
   for (uint64_t seed : {1, 2}) {
     const SimRun& plain = Smoothed("D", seed);
-    const SimRun& r = Smoothed("D", seed, {{"magnetometer", {{"soft_iron", {{"estimate", true}}}}}});
+    const SimRun& r =
+        Smoothed("D", seed, {{"magnetometer", {{"soft_iron", {{"estimate", true}}}}}});
     EXPECT_FALSE(r.result.summary.soft_iron_estimated) << "seed " << seed;
     EXPECT_EQ(r.result.summary.soft_iron, Mat3::Identity()) << "seed " << seed;
     EXPECT_LT(r.result.summary.mag_direction_coverage, 0.05) << "seed " << seed;
@@ -544,7 +545,8 @@ TEST(SmootherSimTest, AutomaticHardIronStaysOffOnCalibratedLogs) {
   // 1.25–1.65 F: the sphere fit either finds no centre far from zero or is refused.
   for (const std::string scenario : {"A", "E30", "E60"}) {
     for (uint64_t seed : {1, 2}) {
-      const SimRun& r = Smoothed(scenario, seed, {{"magnetometer", {{"hard_iron", {{"policy", "auto_sphere"}}}}}});
+      const SimRun& r = Smoothed(scenario, seed,
+                                 {{"magnetometer", {{"hard_iron", {{"policy", "auto_sphere"}}}}}});
       EXPECT_FALSE(r.result.summary.hard_iron_auto) << scenario << " seed " << seed;
       EXPECT_FALSE(r.result.summary.hard_iron_estimated) << scenario << " seed " << seed;
     }

@@ -39,8 +39,8 @@ TEST(SmootherSmoothTest, StaticTiltedSensorIsRecoveredWithItsBias) {
   EXPECT_LT((r.trajectory.gyr_bias.rowwise() - bias.transpose()).rowwise().norm().maxCoeff(), 2e-5);
   EXPECT_NEAR(r.summary.field_magnitude, kFieldUt, 1e-6 * kFieldUt);
   // The reference dip is read in the first 10 s with the initialisation filter's orientation
-  // (stages.cc InitMagnetometer), not the solution's, so it carries that filter's tilt error while it
-  // converges (measured 0.11° here, on exact data): bound at the 0.5° of sim_test.
+  // (stages.cc InitMagnetometer), not the solution's, so it carries that filter's tilt error while
+  // it converges (measured 0.11° here, on exact data): bound at the 0.5° of sim_test.
   EXPECT_NEAR(r.summary.dip_deg, 60.0, 0.5);
   EXPECT_EQ(r.trajectory.extra.Find("mag_disturbed")->sum(), 0.0);
   EXPECT_EQ(r.trajectory.extra.Find("acc_disturbed")->sum(), 0.0);

@@ -84,7 +84,7 @@ TEST(SmootherStagesTest, DiscretiseSetsKnotsSegmentsAndTimes) {
   EXPECT_EQ(c.nseg, 5);  // floor(9 / 2) + 1
   for (int i = 0; i < c.ni; ++i) {
     EXPECT_NEAR(c.knot_t[i], 0.04 * i, 1e-12) << i;
-    const double seg = 0.04 * i / 2.0;  // knot time over the segment length
+    const double seg = 0.04 * i / 2.0;                     // knot time over the segment length
     if (std::abs(seg - std::round(seg)) < 1e-6) continue;  // on a boundary: either side
     EXPECT_EQ(c.knot_bias_seg[i], std::min(4, static_cast<int>(std::floor(seg)))) << i;
   }
@@ -96,12 +96,12 @@ TEST(SmootherStagesTest, DetectRestErodesMotionOnsetsButNotTheLogEnds) {
   p.margin_s = 0.25;
   const std::vector<bool> rest = internal::DetectRest(e.log, p);
   ASSERT_EQ(rest.size(), 901u);
-  EXPECT_TRUE(rest[0]);      // the log's start is not a motion onset
-  EXPECT_TRUE(rest[900]);    // nor its end
-  EXPECT_TRUE(rest[200]);    // 2 s: still at rest
-  EXPECT_FALSE(rest[290]);   // within 0.25 s (plus the detector's window) of the turn
-  EXPECT_FALSE(rest[450]);   // turning
-  EXPECT_FALSE(rest[610]);   // just after the turn
+  EXPECT_TRUE(rest[0]);     // the log's start is not a motion onset
+  EXPECT_TRUE(rest[900]);   // nor its end
+  EXPECT_TRUE(rest[200]);   // 2 s: still at rest
+  EXPECT_FALSE(rest[290]);  // within 0.25 s (plus the detector's window) of the turn
+  EXPECT_FALSE(rest[450]);  // turning
+  EXPECT_FALSE(rest[610]);  // just after the turn
   EXPECT_TRUE(rest[750]);
   p.enabled = false;
   for (bool r : internal::DetectRest(e.log, p)) EXPECT_FALSE(r);
@@ -173,8 +173,8 @@ TEST(SmootherStagesTest, InitMagnetometerReadsTheReferenceOrTakesTheGivenOne) {
   internal::Context c(p);
   PrepareUpToPreintegration(e.log, &c);
   internal::InitMagnetometer(&c);
-  EXPECT_NEAR(c.F_ref, kFieldUt, 1e-9);               // the window's median magnitude
-  EXPECT_NEAR(c.dip_ref, kDipRad, 3.0 * kDegToRad);   // through the filter's tilt
+  EXPECT_NEAR(c.F_ref, kFieldUt, 1e-9);              // the window's median magnitude
+  EXPECT_NEAR(c.dip_ref, kDipRad, 3.0 * kDegToRad);  // through the filter's tilt
   EXPECT_DOUBLE_EQ(c.mag_sigma, p.magnetometer.noise_rel * c.F_ref);
   EXPECT_EQ(c.st.field[0], c.F_ref);
   for (bool bad : c.mag_bad) EXPECT_FALSE(bad);  // exact field: nothing disturbed
