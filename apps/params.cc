@@ -29,11 +29,14 @@ struct ParamsOptions {
 };
 
 void Print(const std::vector<io::ParamDoc>& rows) {
-  size_t width = 0;
-  for (const auto& r : rows) width = std::max(width, r.path.size());
+  size_t width = 0, value_width = 0;
   for (const auto& r : rows) {
-    std::cout << std::left << std::setw(static_cast<int>(width) + 2) << r.path << std::setw(14)
-              << r.value << r.allowed << "\n";
+    width = std::max(width, r.path.size());
+    value_width = std::max(value_width, r.value.size());
+  }
+  for (const auto& r : rows) {
+    std::cout << std::left << std::setw(static_cast<int>(width) + 2) << r.path
+              << std::setw(static_cast<int>(value_width) + 2) << r.value << r.allowed << "\n";
   }
 }
 

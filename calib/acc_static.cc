@@ -10,12 +10,12 @@
 
 namespace mimu::calib {
 
-AccStaticFit FitAccelerometerStatic(const ImuLog& raw, const StaticDetectionParams& detection,
+AccStaticFit FitAccelerometerStatic(const ImuLog& raw, const StaticPoseParams& poses,
                                     const AccStaticParams& p) {
   io::CheckParams(p, "accelerometer params");
   AccStaticFit fit;
   std::vector<Vec3> means, dirs;
-  for (const StaticInterval& iv : TrimmedStaticIntervals(raw, detection, p.edge_trim_s)) {
+  for (const StaticInterval& iv : TrimmedStaticIntervals(raw, poses)) {
     const SampleInterval& s = iv.trimmed;
     const Vec3 m = raw.acc.middleRows(s.begin, s.size()).colwise().mean().transpose();
     means.push_back(m);

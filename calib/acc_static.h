@@ -11,6 +11,7 @@
 
 #include <string>
 
+#include "calib/static_intervals.h"
 #include "core/params.h"
 #include "core/signal.h"
 #include "core/types.h"
@@ -23,14 +24,11 @@ struct AccStaticParams {
   /// ...or with the poses' up directions covering less of the sphere (DirectionCoverage,
   /// 1/3 uniform); default 0.1: the poses must point up, down and sideways.
   double min_coverage = 0.1;
-  /// Samples dropped at each end of an interval, s; default 0.3 (as the gyro bias's).
-  double edge_trim_s = 0.3;
 
   template <class V>
   void Visit(V& v) {
     v("min_poses", &min_poses, io::AtLeast(10));
     v("min_coverage", &min_coverage, io::Closed(0.0, 1.0 / 3.0));
-    v("edge_trim_s", &edge_trim_s, io::AtLeast(0.0));
   }
 };
 
@@ -47,7 +45,7 @@ struct AccStaticFit {
 
 /// Fits on the static intervals that `detection` finds in `raw`. Never throws on data: ok is
 /// false (with why_not) when there are too few poses or too little coverage.
-AccStaticFit FitAccelerometerStatic(const ImuLog& raw, const StaticDetectionParams& detection,
+AccStaticFit FitAccelerometerStatic(const ImuLog& raw, const StaticPoseParams& poses,
                                     const AccStaticParams& params = {});
 
 }  // namespace mimu::calib

@@ -13,11 +13,11 @@ CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& op
   CalibrationResult out;
   // The gyro first: it is cheap, and its refusal should not wait for the magnetometer fit.
   if (options.gyroscope) {
-    out.gyro = EstimateGyroBias(raw, params.gyroscope);
+    out.gyro = EstimateGyroBias(raw, params.static_poses);
     out.calibration.gyr_bias = out.gyro->bias;
   }
   if (options.accelerometer) {
-    out.acc = FitAccelerometerStatic(raw, params.gyroscope.detection, params.accelerometer);
+    out.acc = FitAccelerometerStatic(raw, params.static_poses, params.accelerometer);
     if (out.acc->ok) {
       out.calibration.acc_bias = out.acc->bias;
       out.calibration.acc_scale = out.acc->scale;
@@ -26,7 +26,7 @@ CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& op
   if (options.gyroscope && options.gyro_scale) {
     const MatX3 acc = (raw.acc.rowwise() - out.calibration.acc_bias.transpose()) *
                       out.calibration.acc_scale.transpose();
-    out.gyro_scale = FitGyroScale(raw, acc, out.calibration.gyr_bias, params.gyroscope.detection,
+    out.gyro_scale = FitGyroScale(raw, acc, out.calibration.gyr_bias, params.static_poses,
                                   params.gyroscope_scale);
     if (out.gyro_scale->ok) out.calibration.gyr_scale = out.gyro_scale->scale;
   }

@@ -22,15 +22,15 @@ namespace mimu::calib {
 
 /// The calibration tool's parameters (JSON via `mimu calibrate --params`, read strictly).
 struct CalibrateParams {
+  StaticPoseParams static_poses;
   MagFitParams magnetometer;
-  GyroBiasParams gyroscope;
   GyroScaleParams gyroscope_scale;
   AccStaticParams accelerometer;
 
   template <class V>
   void Visit(V& v) {
+    v.Section("static_poses", &static_poses);
     v.Section("magnetometer", &magnetometer);
-    v.Section("gyroscope", &gyroscope);
     v.Section("gyroscope_scale", &gyroscope_scale);
     v.Section("accelerometer", &accelerometer);
   }

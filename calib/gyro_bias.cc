@@ -4,16 +4,15 @@
 #include <cmath>
 #include <sstream>
 
-#include "calib/static_intervals.h"
 #include "core/error.h"
 
 namespace mimu::calib {
 
-GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const GyroBiasParams& params) {
-  io::CheckParams(params, "gyroscope bias params");
+GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const StaticPoseParams& params) {
+  io::CheckParams(params, "static pose params");
   const StaticDetectionParams& detection = params.detection;
   GyroBiasEstimate est;
-  for (const StaticInterval& si : TrimmedStaticIntervals(raw, detection, params.edge_trim_s)) {
+  for (const StaticInterval& si : TrimmedStaticIntervals(raw, params)) {
     const SampleInterval& s = si.trimmed;
     GyroBiasInterval iv;
     iv.t_begin = raw.t[s.begin];

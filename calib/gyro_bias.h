@@ -10,6 +10,7 @@
 
 #include <vector>
 
+#include "calib/static_intervals.h"
 #include "core/signal.h"
 #include "core/types.h"
 
@@ -34,34 +35,9 @@ struct GyroBiasEstimate {
   Vec3 drift_rad_s2 = Vec3::Zero();
 };
 
-/// StaticDetectionParams with min_duration_s = 1 s (see GyroBiasParams::detection).
-inline StaticDetectionParams CalibrationRestDetection() {
-  StaticDetectionParams d;
-  d.min_duration_s = 1.0;
-  return d;
-}
-
-struct GyroBiasParams {
-  /// Rest detection (core/signal.h): its defaults (Fan et al. 2018 Eq. 12) except
-  /// min_duration_s = 1 s instead of 2 s, since a calibration routine holds each pose for a
-  /// couple of seconds (the simulated one for 2 s, which the 2 s rule often misses).
-  StaticDetectionParams detection = CalibrationRestDetection();
-  /// Samples dropped at each end of a detected interval, s; default 0.3. The detector's 3 °/s
-  /// threshold lets in the slow start and end of the moves around a pose (a min-jerk move
-  /// stays below 3 % of its peak rate for about a tenth of its duration), whose rotation would
-  /// otherwise add to the bias.
-  double edge_trim_s = 0.3;
-
-  template <class V>
-  void Visit(V& v) {
-    v.Section("static_detection", &detection);
-    v("edge_trim_s", &edge_trim_s, io::AtLeast(0.0));
-  }
-};
-
 /// Throws mimu::Error "gyroscope bias refused: no static interval ..." when the detector finds
-/// none (the log never rests for `detection.min_duration_s`), or none is left after the trim.
-GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const GyroBiasParams& params = {});
+/// none (the log never rests for `p.detection.min_duration_s`), or none is left after the trim.
+GyroBiasEstimate EstimateGyroBias(const ImuLog& raw, const StaticPoseParams& p = {});
 
 }  // namespace mimu::calib
 

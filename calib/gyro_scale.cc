@@ -49,7 +49,7 @@ double AngleDeg(const Vec3& a, const Vec3& b) {
 }  // namespace
 
 GyroScaleFit FitGyroScale(const ImuLog& raw, const MatX3& acc, const Vec3& bias,
-                          const StaticDetectionParams& detection, const GyroScaleParams& p) {
+                          const StaticPoseParams& static_poses, const GyroScaleParams& p) {
   io::CheckParams(p, "gyroscope scale params");
   GyroScaleFit fit;
   if (raw.size() < 2) {
@@ -58,7 +58,7 @@ GyroScaleFit FitGyroScale(const ImuLog& raw, const MatX3& acc, const Vec3& bias,
   }
   std::vector<SampleInterval> poses;
   std::vector<Vec3> up;
-  for (const StaticInterval& iv : TrimmedStaticIntervals(raw, detection, p.edge_trim_s)) {
+  for (const StaticInterval& iv : TrimmedStaticIntervals(raw, static_poses)) {
     const SampleInterval& s = iv.trimmed;
     poses.push_back(iv.full);
     up.push_back(acc.middleRows(s.begin, s.size()).colwise().mean().transpose().normalized());

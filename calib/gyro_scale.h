@@ -10,6 +10,7 @@
 
 #include <string>
 
+#include "calib/static_intervals.h"
 #include "core/params.h"
 #include "core/signal.h"
 #include "core/types.h"
@@ -23,14 +24,11 @@ struct GyroScaleParams {
   /// A pair counts as a rotation when the up direction turned by more than this, deg;
   /// default 20 (smaller turns say little about the scale).
   double min_turn_deg = 20.0;
-  /// Samples dropped at each end of a static interval for its up direction, s; default 0.3.
-  double edge_trim_s = 0.3;
 
   template <class V>
   void Visit(V& v) {
     v("min_rotations", &min_rotations, io::AtLeast(5));
     v("min_turn_deg", &min_turn_deg, io::Positive());
-    v("edge_trim_s", &edge_trim_s, io::AtLeast(0.0));
   }
 };
 
@@ -46,8 +44,7 @@ struct GyroScaleFit {
 /// `acc` is the (calibrated) accelerometer of `raw`'s samples; `bias` the gyro bias. Never
 /// throws on data: ok false with why_not when the log has too few rotations between poses.
 GyroScaleFit FitGyroScale(const ImuLog& raw, const MatX3& acc, const Vec3& bias,
-                          const StaticDetectionParams& detection,
-                          const GyroScaleParams& params = {});
+                          const StaticPoseParams& static_poses, const GyroScaleParams& params = {});
 
 }  // namespace mimu::calib
 

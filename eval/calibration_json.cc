@@ -117,9 +117,13 @@ std::string CalibrationSummary(const calib::CalibrationResult& r) {
        << 100 * m.norm_spread_before << " % -> " << 100 * m.norm_spread_after << " %, dip spread "
        << m.dip_spread_before_deg << " -> " << m.dip_spread_after_deg << " deg, coverage "
        << m.coverage << ", down-weighted " << 100 * m.downweighted_fraction << " %\n  field "
-       << m.field_magnitude << ", dip "
-       << (m.dip_known ? std::to_string(m.dip_deg) + " deg" : "unknown (no still samples)")
-       << (m.type == calib::MagFitType::kFull ? ", rotation to IMU " : ", rotation not estimated");
+       << m.field_magnitude << ", dip ";
+    if (m.dip_known) {
+      os << m.dip_deg << " deg";
+    } else {
+      os << "unknown (no still samples)";
+    }
+    os << (m.type == calib::MagFitType::kFull ? ", rotation to IMU " : ", rotation not estimated");
     if (m.type == calib::MagFitType::kFull)
       os << AngleBetween(m.q_imu_mag, Quat::Identity()) * kRadToDeg << " deg";
     os << "\n";
