@@ -6,4 +6,4 @@ mimu_add_test(calib_tests
     mag_ellipsoid_test.cc
     mag_sphere_test.cc
     time_offset_test.cc
-  LIBS mimu_calib mimu_sim)
+  LIBS mimu_calib mimu_sim mimu_eval)
