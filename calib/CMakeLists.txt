@@ -7,6 +7,7 @@ add_library(mimu_calib
   gyro_scale.cc
   mag_ellipsoid.cc
   mag_sphere.cc
+  marker_cluster.cc
   static_intervals.cc
   time_offset.cc
 )

@@ -5,5 +5,6 @@ mimu_add_test(calib_tests
     calibrate_test.cc
     mag_ellipsoid_test.cc
     mag_sphere_test.cc
+    marker_cluster_test.cc
     time_offset_test.cc
   LIBS mimu_calib mimu_sim mimu_eval)
