@@ -1,7 +1,9 @@
 # mimu_calib: calibration and IMU <-> mocap alignment (sources listed explicitly, no globs).
-# The Ceres residuals of the magnetometer fit are instantiated in mag_ellipsoid.cc only.
+# The Ceres residuals of the magnetometer fit are instantiated in mag_ellipsoid.cc only, those
+# of the body/time alignment in alignment.cc only.
 add_library(mimu_calib
   acc_static.cc
+  alignment.cc
   calibrate.cc
   gyro_bias.cc
   gyro_scale.cc

@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -157,6 +158,16 @@ LagSearch MinimizeOverLag(const std::function<double(double)>& cost, int half, d
   r.lag = lag[fb] + std::clamp(off, -0.5, 0.5) * step;
   r.interior = true;
   return r;
+}
+
+Quat ChordalMean(const std::vector<Quat>& q) {
+  CHECK(!q.empty());
+  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+  for (const Quat& x : q) m += x.coeffs() * x.coeffs().transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(m);
+  Quat out;
+  out.coeffs() = es.eigenvectors().col(3);
+  return out.normalized();
 }
 
 double Median(std::vector<double> x) {

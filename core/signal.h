@@ -102,6 +102,11 @@ LagSearch MinimizeOverLag(const std::function<double(double)>& cost, int half, d
 /// Starting loose keeps a first fit that disturbed samples pulled off from trimming good ones.
 inline double TrimmingScale(int round) { return round >= 2 ? 1.0 : 4.0 / (1 << round); }
 
+/// Chordal L2 mean of unit quaternions: the principal eigenvector of Σ q qᵀ (sign-invariant;
+/// Markley et al. 2007, "Averaging quaternions", J. Guid. Control Dyn. 30:1193). q must not be
+/// empty.
+Quat ChordalMean(const std::vector<Quat>& q);
+
 /// The value at index n/2 of the sorted values (for even n the upper of the two middle ones),
 /// found by partial sorting. x must not be empty.
 double Median(std::vector<double> x);

@@ -57,9 +57,7 @@ struct Trajectory {
 
   int size() const { return static_cast<int>(t.size()); }
   bool has_bias() const { return gyr_bias.rows() > 0; }
-  Quat q(int i) const {
-    return Quat(q_wxyz(i, 0), q_wxyz(i, 1), q_wxyz(i, 2), q_wxyz(i, 3));
-  }
+  Quat q(int i) const { return Quat(q_wxyz(i, 0), q_wxyz(i, 1), q_wxyz(i, 2), q_wxyz(i, 3)); }
   void set_q(int i, const Quat& q) { q_wxyz.row(i) << q.w(), q.x(), q.y(), q.z(); }
   /// Allocates n samples (orientation identity, no bias, no extra columns).
   void Resize(int n);
@@ -107,15 +105,20 @@ struct Calibration {
 
 /// Alignment of a mocap system to the IMU.
 ///   q_earth_imu = q_earth_mocap ⊗ q_mocap_marker ⊗ q_imu_marker*
-///   t_imu = (1 + clock_drift_ppm·1e-6) · t_mocap + time_offset_s
+///   t_mocap = (1 + clock_drift_ppm·1e-6) · t_imu + time_offset_s
+/// (time_offset_s is the mocap clock's reading when the IMU clock reads 0, so a mocap that
+/// starts recording 2 s after the IMU on its own zero has time_offset_s ≈ −2).
 struct Alignment {
   Quat q_imu_marker = Quat::Identity();
   Quat q_earth_mocap = Quat::Identity();
   double time_offset_s = 0.0;
   double clock_drift_ppm = 0.0;
 
+  double ImuToMocapTime(double t_imu) const {
+    return (1.0 + clock_drift_ppm * 1e-6) * t_imu + time_offset_s;
+  }
   double MocapToImuTime(double t_mocap) const {
-    return (1.0 + clock_drift_ppm * 1e-6) * t_mocap + time_offset_s;
+    return (t_mocap - time_offset_s) / (1.0 + clock_drift_ppm * 1e-6);
   }
   Quat EarthImu(const Quat& q_mocap_marker) const {
     return (q_earth_mocap * q_mocap_marker * q_imu_marker.conjugate()).normalized();

@@ -83,13 +83,11 @@ MocapLog SimulateMocap(const MocapParams& p, const MocapSetup& setup, const True
   CHECK_LE(p.num_markers, kMaxMarkers);
   CHECK_GE(motion.size(), 2);
   const Alignment& al = setup.alignment;
-  const double scale = 1.0 + al.clock_drift_ppm * 1e-6;
   const double t_first = motion.t[0], t_last = motion.t[motion.size() - 1];
   // Mocap frames j with t_m = j / rate >= 0 and t_imu(t_m) within the IMU span.
   const long j0 = std::max<long>(
-      0, static_cast<long>(std::ceil((t_first - al.time_offset_s) / scale * p.rate_hz - 1e-9)));
-  const long j1 =
-      static_cast<long>(std::floor((t_last - al.time_offset_s) / scale * p.rate_hz + 1e-9));
+      0, static_cast<long>(std::ceil(al.ImuToMocapTime(t_first) * p.rate_hz - 1e-9)));
+  const long j1 = static_cast<long>(std::floor(al.ImuToMocapTime(t_last) * p.rate_hz + 1e-9));
   const int m = static_cast<int>(std::max<long>(0, j1 - j0 + 1));
 
   Rng rng(seed, Stream::kMocapNoise, tag);

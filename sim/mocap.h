@@ -4,7 +4,7 @@
 // three axes).
 //
 //   q_mocap_marker(t_m) = q_earth_mocap⁻¹ ⊗ q_ES(t_imu) ⊗ q_imu_marker ⊗ Exp(n),  n ~ N(0, σ²I)
-//   t_imu = (1 + clock_drift_ppm·1e-6) · t_mocap + time_offset_s      (core/types.h Alignment)
+//   t_mocap = (1 + clock_drift_ppm·1e-6) · t_imu + time_offset_s      (core/types.h Alignment)
 //   marker_i(t_m) = R_mocap_earth (p_E + R_ES (lever_arm + R_imu_marker m_i) − origin) + noise
 #ifndef MIMU_SIM_MOCAP_H_
 #define MIMU_SIM_MOCAP_H_

@@ -272,10 +272,12 @@ void BuildCalibration(const SimParams& p, const Quat& q0, Rng* geo, MotionPlan* 
 void BuildAlignment(const SimParams& p, Rng* geo, MotionPlan* plan) {
   const AlignmentScenarioParams& a = p.scenario.alignment;
   plan->Static(a.init_static_s);
-  for (int i = 0; i < 3; ++i) {
-    const Vec3 axis = QuatExp(geo->NormalVec3(a.axis_jitter_deg * kDegToRad)) * Vec3::Unit(i);
-    plan->Oscillate(axis, a.amplitude_deg * kDegToRad, a.frequency_hz, a.cycles);
-    plan->Static(a.hold_s);
+  for (int r = 0; r < a.repeats; ++r) {
+    for (int i = 0; i < 3; ++i) {
+      const Vec3 axis = QuatExp(geo->NormalVec3(a.axis_jitter_deg * kDegToRad)) * Vec3::Unit(i);
+      plan->Oscillate(axis, a.amplitude_deg * kDegToRad, a.frequency_hz, a.cycles);
+      plan->Static(a.hold_s);
+    }
   }
 }
 

@@ -24,7 +24,8 @@
 //   calibration  10 static | 24 orientations (sensor "up" on a Fibonacci sphere, random twist)
 //                reached by min-jerk rotations (peak 90 °/s), each held 2 s | 5 static. Clean.
 //   alignment    10 static | oscillations ±60° at 0.5 Hz (3 cycles) about the sensor's x, y, z
-//                axes (each tilted by ~N(0, 8°)), 3 s static after each. Clean field. 37 s.
+//                axes (each tilted by ~N(0, 8°)), 3 s static after each (the block `repeats`
+//                times, default once). Clean field. 37 s.
 // Mocap markers (4) are simulated by default in A and alignment, orientation only elsewhere.
 // --duration truncates a timeline or extends it by holding the final state (for C, D: the
 // disturbance persists; the sensor stays still).
@@ -228,10 +229,14 @@ struct AlignmentScenarioParams {
   int cycles = 3;                ///< cycles per axis; default 3
   double axis_jitter_deg = 8.0;  ///< each axis tilted by N(0, jitter) deg; default 8 (by hand)
   double hold_s = 3.0;           ///< static after each axis, s; default 3
+  /// The three-axis block is performed this many times (default 1; 22 make a 10-minute log,
+  /// long enough to see a clock drift).
+  int repeats = 1;
 
   template <class V>
   void Visit(V& v) {
     v("init_static_s", &init_static_s);
+    v("repeats", &repeats, io::AtLeast(1));
     v("amplitude_deg", &amplitude_deg);
     v("frequency_hz", &frequency_hz, io::Positive());
     v("cycles", &cycles, io::AtLeast(1));

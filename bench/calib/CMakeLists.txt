@@ -5,3 +5,4 @@ mimu_add_bench(calib_bench SOURCES calib_bench.cc LIBS mimu_calib mimu_sim)
 mimu_add_bench(broad_calibration SOURCES broad_calibration.cc LIBS mimu_calib mimu_eval
   CLI11::CLI11)
 mimu_add_bench(sim_calibration SOURCES sim_calibration.cc LIBS mimu_calib mimu_eval CLI11::CLI11)
+mimu_add_bench(sim_alignment SOURCES sim_alignment.cc LIBS mimu_calib mimu_eval CLI11::CLI11)

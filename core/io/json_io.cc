@@ -185,9 +185,16 @@ Json ToJson(const Alignment& a) {
 
 Alignment AlignmentFromJson(const Json& j, const std::string& source) {
   Alignment a;
+  // Nested under "alignment" (truth.json, older files) or at the top level (mimu align).
   const Json* s = Section(j, "alignment", source);
-  if (s == nullptr) throw Error(source + ": missing required key 'alignment'");
-  const std::string src = source + ": alignment";
+  std::string src = source + ": alignment";
+  if (s == nullptr) {
+    if (!j.is_object() || !j.contains("q_imu_marker_wxyz")) {
+      throw Error(source + ": neither an 'alignment' object nor a top-level 'q_imu_marker_wxyz'");
+    }
+    s = &j;
+    src = source;
+  }
   JsonGetQuat(*s, "q_imu_marker_wxyz", &a.q_imu_marker, src);
   JsonGetQuat(*s, "q_earth_mocap_wxyz", &a.q_earth_mocap, src);
   JsonGet(*s, "time_offset_s", &a.time_offset_s, src);

@@ -7,9 +7,10 @@
 //    "magnetometer": {"hard_iron": [3], "soft_iron": [[3]x3], "rotation_to_imu_wxyz": [4],
 //                     "field_magnitude": x, "dip_deg": x}}
 //   Missing sections/keys keep the identity/zero defaults.
-// Alignment JSON:
-//   {"alignment": {"q_imu_marker_wxyz": [4], "q_earth_mocap_wxyz": [4],
-//                  "time_offset_s": x, "clock_drift_ppm": x}}
+// Alignment JSON: the four keys at the top level (alignment.json of mimu align, which adds its
+// diagnostics beside them) or nested as {"alignment": {...}} (truth.json, ToJson):
+//   {"q_imu_marker_wxyz": [4], "q_earth_mocap_wxyz": [4], "time_offset_s": x,
+//    "clock_drift_ppm": x}       with t_mocap = (1 + clock_drift_ppm·1e-6) t_imu + time_offset_s
 #ifndef MIMU_CORE_IO_JSON_IO_H_
 #define MIMU_CORE_IO_JSON_IO_H_
 
