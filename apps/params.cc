@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "apps/commands.h"
+#include "calib/alignment.h"
 #include "calib/calibrate.h"
 #include "core/error.h"
 #include "core/params_json.h"
@@ -68,11 +69,12 @@ void ShowFilter(const ParamsOptions& o) {
 void Run(const ParamsOptions& o) {
   if (o.name == "smoother") return Show(smoother::SmootherParams(), o.json);
   if (o.name == "calibrate") return Show(calib::CalibrateParams(), o.json);
+  if (o.name == "align") return Show(calib::AlignmentParams(), o.json);
   if (o.name == "simulate") {
     return Show(sim::DefaultSimParams(sim::ParseScenario(o.scenario)), o.json);
   }
   if (filters::FindFilterMethod(o.name)) return ShowFilter(o);
-  std::string known = "smoother, calibrate, simulate";
+  std::string known = "smoother, calibrate, align, simulate";
   for (const std::string& m : filters::FilterMethodNames(filters::FilterMethods())) {
     known += ", " + m;
   }
@@ -86,7 +88,7 @@ void Register(CLI::App& app) {
       "List the parameter keys (JSON paths) of an estimator or the simulator, with "
       "defaults and allowed values");
   cmd->add_option("name", opts->name,
-                  "smoother, calibrate, a filter method (gda, iecf, ...), or simulate")
+                  "smoother, calibrate, align, a filter method (gda, iecf, ...), or simulate")
       ->required();
   cmd->add_option("--preset", opts->preset, "filter preset whose defaults are shown (paper)");
   cmd->add_option("--scenario", opts->scenario, "scenario whose defaults are shown (A)");

@@ -59,8 +59,7 @@ void Run(const ScoreCliOptions& opt) {
     const calib::TimeOffsetEstimate lag = calib::EstimateTimeOffset(imu, ref, sel);
     if (!lag.estimated) {
       throw Error(opt.imu + ": --remove-time-offset: no time offset could be estimated against " +
-                  opt.reference + " (" + std::to_string(lag.samples) +
-                  " rotating samples, or a minimum at the edge of ±50 ms)");
+                  opt.reference + ": " + lag.why);
     }
     time_offset_s = lag.offset_s;
     const VecX shifted = est.t.array() - time_offset_s;

@@ -75,6 +75,7 @@ struct GyroIntegral {
 /// The mocap body rates: per usable frame j, the window [lo, hi] on the mocap clock (relative
 /// to t0) and the mean body rate over it (marker frame).
 struct MocapRates {
+  std::vector<int> frame;  // the mocap frame index j
   std::vector<double> t, lo, hi;
   std::vector<Vec3> w;
   int gap_frames = 0;
@@ -104,6 +105,7 @@ MocapRates ComputeMocapRates(const Trajectory& q, double t0, double smoothing_s)
     const double lo = q.t[j - h], hi = q.t[j + h];
     const Vec3 rot = QuatLog(qj.conjugate() * q.q(j + h).normalized()) -
                      QuatLog(qj.conjugate() * q.q(j - h).normalized());
+    r.frame.push_back(j);
     r.t.push_back(q.t[j] - t0);
     r.lo.push_back(lo - t0);
     r.hi.push_back(hi - t0);
@@ -488,21 +490,47 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
     ceres::CRSMatrix jac;
     problem.Evaluate(eo, nullptr, &res, nullptr, &jac);
     const int np = jac.num_cols;
+    // Sandwich covariance H⁻¹ S H⁻¹ (H = JᵀJ) with the noise that dominates the residuals
+    // modelled as what it is: a frame's rate is the difference of the orientations h frames
+    // either side, r_j ∋ −R (n_{j+h} − n_{j−h}) / w_j for per-frame optical rotation noise n_i
+    // of variance σ_n² per axis, so neighbouring residuals are correlated (anti-correlated at
+    // lag 2h, where the shared frame enters with the opposite sign) and their sum telescopes.
+    // S = σ_n² Σ_i u_i u_iᵀ with u_i = Σ_j J_jᵀ ∂r_j/∂n_i, and σ_n² from the residuals,
+    // E|r|² = 6 σ_n² / w². The white-noise σ² H⁻¹ would overstate the errors several times.
+    const int nb = jac.num_rows / 3;
     Eigen::MatrixXd h = Eigen::MatrixXd::Zero(np, np);
-    Eigen::VectorXd row(np);
-    for (int rr = 0; rr < jac.num_rows; ++rr) {
-      row.setZero();
-      for (int k = jac.rows[rr]; k < jac.rows[rr + 1]; ++k) row(jac.cols[k]) = jac.values[k];
-      h.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    Eigen::MatrixXd jb(3, np);
+    const int frames_total = mocap.size();
+    Eigen::MatrixXd u = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(frames_total) * np, 3);
+    double sum_w2r2 = 0.0;
+    for (int bi = 0; bi < nb; ++bi) {
+      jb.setZero();
+      double r2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        const int rr = 3 * bi + a;
+        for (int k = jac.rows[rr]; k < jac.rows[rr + 1]; ++k) jb(a, jac.cols[k]) = jac.values[k];
+        r2 += res[rr] * res[rr];
+      }
+      h += jb.transpose() * jb;
+      const int j = use[bi];
+      const double w = mr.hi[j] - mr.lo[j];
+      sum_w2r2 += w * w * r2;
+      const Eigen::MatrixXd jr = jb.transpose() * r / w;  // np x 3
+      const int f = mr.frame[j];
+      u.block(static_cast<Eigen::Index>(f + mr.half) * np, 0, np, 3) -= jr;
+      u.block(static_cast<Eigen::Index>(f - mr.half) * np, 0, np, 3) += jr;
     }
-    h = h.selfadjointView<Eigen::Lower>();
-    double ss = 0.0;
-    for (double x : res) ss += x * x;
-    const double var = ss / std::max(1, static_cast<int>(res.size()) - np);
-    const double correlated = std::max(1, 2 * mr.half);
+    const double sigma_n2 = sum_w2r2 / (6.0 * std::max(1, nb - np / 3));
+    Eigen::MatrixXd sm = Eigen::MatrixXd::Zero(np, np);
+    for (int i = 0; i < frames_total; ++i) {
+      const auto ui = u.block(static_cast<Eigen::Index>(i) * np, 0, np, 3);
+      sm += ui * ui.transpose();
+    }
+    sm *= sigma_n2;
     const Eigen::FullPivLU<Eigen::MatrixXd> lu(h);
     if (lu.isInvertible()) {
-      const Eigen::MatrixXd cov = lu.inverse() * var * correlated;
+      const Eigen::MatrixXd hi = lu.inverse();
+      const Eigen::MatrixXd cov = hi * sm * hi;
       // δ is a right perturbation R0 Exp(δ): about the marker axes; the IMU axes are R δ.
       const Mat3 cov_delta = cov.block<3, 3>(0, 0);
       const Mat3 cov_imu = r * cov_delta * r.transpose();

@@ -148,10 +148,9 @@ struct BodyAlignment {
   double time_offset_s = 0.0;    ///< τ in t_mocap = (1 + ε) t_imu + τ
   double clock_drift_ppm = 0.0;  ///< ε · 1e6 (0 unless estimated)
   bool drift_estimated = false;
-  /// Standard errors: rotation about the IMU axes (deg), bias (rad/s), offset (s), drift (ppm).
-  /// From the Gauss-Newton covariance scaled by the residual variance and by the frames per
-  /// window (neighbouring windows share their noise, so only about one residual per window is
-  /// independent).
+  /// Standard errors: rotation about the IMU axes (deg), bias (rad/s), offset (s), drift (ppm),
+  /// from a sandwich covariance that allows for the residuals' serial correlation (neighbouring
+  /// rate windows share their optical noise; Newey & West 1987, see alignment.cc).
   Vec3 rotation_std_deg = Vec3::Zero();
   Vec3 gyro_bias_std_rad_s = Vec3::Zero();
   double time_offset_std_s = 0.0;

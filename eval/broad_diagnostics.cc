@@ -15,9 +15,6 @@ namespace mimu::eval {
 namespace {
 
 constexpr int kDeg = 2;  // decimals of the tables
-// FitConstantMisalignment: Gauss-Newton steps and the step norm (rad) that ends them.
-constexpr int kMisalignmentIterations = 5;
-constexpr double kMisalignmentStepTolerance = 1e-10;
 // Columns of the lag table after the trial name.
 constexpr int kLagCols = 10;
 
@@ -139,36 +136,6 @@ Trajectory ReadLater(const Trajectory& tr, double shift_s) {
   return out;
 }
 
-ConstantMisalignment FitConstantMisalignment(const Trajectory& est, const Trajectory& ref,
-                                             const VecX& mask) {
-  Quat qe = Quat::Identity(), qs = Quat::Identity();
-  ConstantMisalignment m;
-  m.corrected = est;
-  Trajectory& out = m.corrected;
-  for (int iter = 0; iter < kMisalignmentIterations; ++iter) {
-    Eigen::Matrix<double, 6, 6> AtA = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> Atb = Eigen::Matrix<double, 6, 1>::Zero();
-    for (int k = 0; k < est.size(); ++k) {
-      if (mask[k] < 0.5 || ref.q_wxyz.row(k).hasNaN() || out.q_wxyz.row(k).hasNaN()) continue;
-      Eigen::Matrix<double, 3, 6> A;
-      A << Mat3::Identity(), QuatToMatrix(out.q(k));
-      const Vec3 e = QuatLog(ref.q(k) * out.q(k).conjugate());
-      AtA += A.transpose() * A;
-      Atb += A.transpose() * e;
-    }
-    const Eigen::Matrix<double, 6, 1> x = AtA.ldlt().solve(Atb);
-    qe = (QuatExp(x.head<3>()) * qe).normalized();
-    qs = (qs * QuatExp(x.tail<3>())).normalized();
-    for (int k = 0; k < est.size(); ++k) {
-      if (!est.q_wxyz.row(k).hasNaN()) out.set_q(k, (qe * est.q(k) * qs).normalized());
-    }
-    if (x.norm() < kMisalignmentStepTolerance) break;
-  }
-  m.earth_rotvec = QuatLog(qe);
-  m.sensor_rotvec = QuatLog(qs);
-  return m;
-}
-
 BroadDiagnostics DiagnoseBroadTrial(const io::BroadTrial& trial, const Trajectory& est) {
   BroadDiagnostics d;
   d.early = ScoreBroadTrial(trial, ShiftedBySamples(est, -1)).all;
@@ -180,7 +147,8 @@ BroadDiagnostics DiagnoseBroadTrial(const io::BroadTrial& trial, const Trajector
     d.lag_floor = ScoreBroadTrial(trial, ReadLater(trial.reference, -d.lag.offset_s)).all;
     const Trajectory later = ReadLater(est, d.lag.offset_s);
     d.at_lag = ScoreBroadTrial(trial, later).all;
-    const ConstantMisalignment m = FitConstantMisalignment(later, trial.reference, movement);
+    const calib::ConstantRotations m =
+        calib::FitConstantRotations(later, trial.reference, movement);
     d.at_lag_aligned = ScoreBroadTrial(trial, m.corrected).all;
     d.earth_deg = m.earth_rotvec * kRadToDeg;
     d.sensor_deg = m.sensor_rotvec * kRadToDeg;

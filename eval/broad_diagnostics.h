@@ -26,22 +26,6 @@ Trajectory ShiftedBySamples(const Trajectory& tr, int shift);
 /// (slerp, core/signal.h ResampleOrientation; NaN beyond the ends, which scoring skips).
 Trajectory ReadLater(const Trajectory& tr, double shift_s);
 
-/// The constant rotations that best explain the error of an estimate against a reference.
-struct ConstantMisalignment {
-  Trajectory corrected;               ///< Exp(ε) ⊗ q_est ⊗ Exp(δ), NaN rows kept
-  Vec3 earth_rotvec = Vec3::Zero();   ///< ε, earth frame, rad
-  Vec3 sensor_rotvec = Vec3::Zero();  ///< δ, sensor frame, rad
-};
-
-/// Fits q_ref ≈ Exp(ε) ⊗ q_est ⊗ Exp(δ) over the samples where mask ≥ 0.5 and neither
-/// orientation is NaN: Log(q_ref ⊗ q_est⁻¹) ≈ ε + R(q_est) δ is linear least squares in (ε, δ)
-/// for small angles, iterated (Gauss-Newton, at most 5 steps, until the step is < 1e-10 rad).
-/// A misalignment of the reference (optical world against gravity, marker cluster against the
-/// IMU axes) is invisible to an estimator that sees only the IMU, so this separates it out.
-/// est, ref and mask have the same size.
-ConstantMisalignment FitConstantMisalignment(const Trajectory& est, const Trajectory& ref,
-                                             const VecX& mask);
-
 /// The diagnostics of one estimate of one trial.
 struct BroadDiagnostics {
   RmseSet early, late;  ///< the estimate read one sample early (q_{k-1}) / late (q_{k+1})
@@ -52,7 +36,7 @@ struct BroadDiagnostics {
   calib::TimeOffsetEstimate lag;  ///< the IMU behind the reference, movement phase
   RmseSet lag_floor;              ///< the reference against itself delayed by the lag
   RmseSet at_lag;                 ///< the estimate read the lag later
-  RmseSet at_lag_aligned;         ///< ...and with FitConstantMisalignment's rotations removed
+  RmseSet at_lag_aligned;         ///< ...and with calib::FitConstantRotations' rotations removed
   Vec3 earth_deg = Vec3::Zero(), sensor_deg = Vec3::Zero();  ///< those rotations, deg
 
   nlohmann::json ToJson() const;

@@ -1,4 +1,5 @@
-// IMU <-> reference time offset (calib/time_offset.h) on hand-made logs: a smooth rotation whose
+// IMU <-> reference time offset (calib/time_offset.h, the alignment's body/time fit against a
+// reference on the IMU's timestamps) on hand-made logs: a smooth rotation whose
 // gyro is generated exactly, in the toolkit's sequence convention, from the motion delayed by a
 // known offset, and the reference from the undelayed motion.
 #include "calib/time_offset.h"
@@ -61,16 +62,16 @@ TEST(TimeOffsetTest, RecoversKnownOffsetsOfWholeAndFractionalSamples) {
     const Pair p = MakePair(samples * kDt);
     const TimeOffsetEstimate e = EstimateTimeOffset(p.imu, p.ref);
     ASSERT_TRUE(e.estimated) << samples;
-    // Exact data: only the linear interpolation of the gyro and the parabola limit the
-    // estimate (errors measured when written: ≤ 2e-4 samples).
+    // Exact data: the gyro's window means are exact, the reference's are central orientation
+    // differences, whose second-order error on this motion limits the estimate (≤ 0.005
+    // samples, 17 µs).
     EXPECT_NEAR(e.offset_samples, samples, 0.005) << samples;
     EXPECT_NEAR(e.offset_s, e.offset_samples * kDt, 1e-9);
     EXPECT_GT(e.samples, 1000);
-    // (At offset 0 the parabola vertex may sit a hair off 0.)
-    EXPECT_LE(e.rms_rate_error, e.rms_rate_error_at_zero + 1e-5);
-    if (std::abs(samples) > 0.5) {
-      EXPECT_LT(e.rms_rate_error, 0.5 * e.rms_rate_error_at_zero) << samples;
-    }
+    // The reference's frame is the IMU's and the gyro has no bias.
+    EXPECT_LT(2.0 * std::asin(std::min(1.0, e.body.q_imu_marker.vec().norm())) * kRadToDeg, 0.01);
+    EXPECT_LT(e.body.gyro_bias_rad_s.norm(), 1e-3);
+    EXPECT_LE(e.body.residual_rms_rad_s, e.body.residual_rms_initial_rad_s + 1e-9);
   }
 }
 
@@ -101,16 +102,19 @@ TEST(TimeOffsetTest, NoEstimateWithoutRotationOrOutsideTheRange) {
   const TimeOffsetEstimate e0 = EstimateTimeOffset(still.imu, still.ref);
   EXPECT_FALSE(e0.estimated);
   EXPECT_EQ(e0.samples, 0);
+  EXPECT_FALSE(e0.why.empty());
 
-  // 80 ms against the default ±50 ms range: the minimum sits at the edge.
-  const Pair far = MakePair(0.08);
+  // 0.4 s is found within the default ±1 s; a range of ±0.1 s around 0 cannot see it, and
+  // what it finds there does not correlate (the refusal says so).
+  const Pair far = MakePair(0.4);
   const TimeOffsetEstimate e1 = EstimateTimeOffset(far.imu, far.ref);
-  EXPECT_FALSE(e1.estimated);
-  TimeOffsetParams wide;
-  wide.max_offset_s = 0.12;
-  const TimeOffsetEstimate e2 = EstimateTimeOffset(far.imu, far.ref, VecX(), wide);
-  ASSERT_TRUE(e2.estimated);
-  EXPECT_NEAR(e2.offset_s, 0.08, 0.03 * kDt);
+  ASSERT_TRUE(e1.estimated) << e1.why;
+  EXPECT_NEAR(e1.offset_s, 0.4, 0.03 * kDt);
+  BodyAlignmentParams narrow = ReferenceLagParams();
+  narrow.max_offset_s = 0.1;
+  narrow.min_correlation = 0.9;
+  const TimeOffsetEstimate e2 = EstimateTimeOffset(far.imu, far.ref, VecX(), narrow);
+  if (e2.estimated) EXPECT_GT(std::abs(e2.offset_s - 0.4), 0.2);
 }
 
 TEST(TimeOffsetTest, MaskLimitsTheSamples) {
@@ -143,11 +147,7 @@ TEST(TimeOffsetTest, RejectsMismatchedInputs) {
   ImuLog nan_gyro = p.imu;
   nan_gyro.gyr(100, 1) = std::nan("");
   testing::ExpectErrorContains([&] { EstimateTimeOffset(nan_gyro, p.ref); }, {"IMU log"});
-  TimeOffsetParams bad_step;
-  bad_step.step = 0.3;
-  testing::ExpectErrorContains([&] { EstimateTimeOffset(p.imu, p.ref, VecX(), bad_step); },
-                               {"step = 0.3"});
-  TimeOffsetParams bad_range;
+  BodyAlignmentParams bad_range;
   bad_range.max_offset_s = 0.0;
   testing::ExpectErrorContains([&] { EstimateTimeOffset(p.imu, p.ref, VecX(), bad_range); },
                                {"max_offset_s"});

@@ -78,7 +78,7 @@ TEST(BroadDiagnosticsTest, MisalignmentFitRecoversEarthAndSensorRotations) {
     mask[k] = 0.0;
     ref.set_q(k, QuatExp(Vec3(1.0, 0, 0)) * ref.q(k));
   }
-  const ConstantMisalignment m = FitConstantMisalignment(est, ref, mask);
+  const calib::ConstantRotations m = calib::FitConstantRotations(est, ref, mask);
   EXPECT_LT((m.earth_rotvec - eps).norm(), 1e-9);
   EXPECT_LT((m.sensor_rotvec - delta).norm(), 1e-9);
   for (int k = 100; k < est.size(); k += 97) {
@@ -88,7 +88,7 @@ TEST(BroadDiagnosticsTest, MisalignmentFitRecoversEarthAndSensorRotations) {
 
 TEST(BroadDiagnosticsTest, MisalignmentFitOfAnAlignedEstimateIsZero) {
   const Trajectory est = Tumbling(500);
-  const ConstantMisalignment m = FitConstantMisalignment(est, est, VecX::Ones(est.size()));
+  const calib::ConstantRotations m = calib::FitConstantRotations(est, est, VecX::Ones(est.size()));
   EXPECT_LT(m.earth_rotvec.norm(), 1e-12);
   EXPECT_LT(m.sensor_rotvec.norm(), 1e-12);
 }
