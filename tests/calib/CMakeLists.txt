@@ -1,6 +1,7 @@
 # Calibration and IMU <-> mocap alignment on hand-made and simulated logs.
 mimu_add_test(calib_tests
   SOURCES
+    alignment_test.cc
     calibrate_params_test.cc
     calibrate_test.cc
     mag_ellipsoid_test.cc
