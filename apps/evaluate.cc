@@ -36,6 +36,7 @@ struct BroadCliOptions {
   MethodOptions m;
   std::string dir;
   std::string trials;  // substring filter on trial names
+  bool aligned = false;
 };
 
 struct PaperCliOptions {
@@ -126,14 +127,22 @@ void RunBroadCommand(const BroadCliOptions& o) {
     auto it = params.find(method);
     const eval::LogEstimator est =
         eval::MakeEstimator(method, it == params.end() ? nlohmann::json::object() : it->second);
-    runs.push_back(eval::RunBroadTrials(trials, method,
-                                        [&est](const io::BroadTrial& t) { return est(t.imu); }));
+    eval::BroadRunOptions ro;
+    ro.aligned = o.aligned;
+    runs.push_back(eval::RunBroadTrials(
+        trials, method, [&est](const io::BroadTrial& t) { return est(t.imu); }, ro));
   }
   std::cout << "BROAD: " << trials.size() << " trial(s) in " << dir
             << "; RMSE in deg over movement == 1, estimates scored as given (no time shift, no "
                "heading offset removed)\n"
             << "Data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, 2021, CC BY 4.0\n\n"
             << eval::FormatBroadComparison(runs) << "\n";
+  if (o.aligned) {
+    std::cout << "Aligned (the IMU's lag behind the reference from the gyro, then the constant "
+                 "earth- and sensor-frame rotations that best fit each estimate, removed; not "
+                 "comparable with published BROAD figures):\n\n"
+              << eval::FormatBroadComparison(runs, true) << "\n";
+  }
   eval::TextTable rt({"method", "mean runtime [s]", "total runtime [s]"});
   for (const auto& run : runs) {
     rt.AddRow({run.method, eval::FormatNumber(run.mean_runtime_s, 3),
@@ -202,6 +211,9 @@ void Register(CLI::App& app) {
                 "directory of BROAD .mat trials (default $MIMU_BROAD_DIR, else "
                 "../shared/broad beside the checkout)");
   b->add_option("--trials", broad->trials, "only trials whose file name contains this");
+  b->add_flag("--aligned", broad->aligned,
+              "also score aligned: the reference's lag (from the gyro) and the constant earth- and "
+              "sensor-frame rotations removed (eval/aligned_scoring.h), beside the as-given table");
   AddMethodOptions(b, &broad->m);
   b->callback([broad] { RunBroadCommand(*broad); });
 

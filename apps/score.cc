@@ -10,6 +10,7 @@
 #include "core/io/broad_mat.h"
 #include "core/io/csv.h"
 #include "core/signal.h"
+#include "eval/aligned_scoring.h"
 #include "eval/metrics.h"
 #include "eval/tables.h"
 
@@ -23,9 +24,10 @@ struct ScoreCliOptions {
   std::string estimate;
   std::string reference;
   std::string imu;
-  std::string mask = "movement";
+  std::string mask = "auto";
   bool remove_heading_offset = false;
   bool remove_time_offset = false;
+  bool aligned = false;
   bool json = false;
 };
 
@@ -35,8 +37,8 @@ void Run(const ScoreCliOptions& opt) {
   // Scores are evaluated on the estimate's timestamps; the reference is resampled (slerp, gaps
   // stay gaps) and its movement flag carried by the nearer sample.
   Trajectory ref = ResampleOrientation(ref_raw, est.t);
-  if (opt.mask != "movement" && opt.mask != "all") {
-    throw Error("--mask must be 'movement' or 'all', got '" + opt.mask + "'");
+  if (opt.mask != "movement" && opt.mask != "all" && opt.mask != "auto") {
+    throw Error("--mask must be 'auto', 'movement' or 'all', got '" + opt.mask + "'");
   }
   ImuLog imu;
   if (!opt.imu.empty()) {
@@ -49,12 +51,15 @@ void Run(const ScoreCliOptions& opt) {
     }
   }
   double time_offset_s = 0.0;
-  if (opt.remove_time_offset) {
+  if (opt.aligned && opt.imu.empty()) throw Error("--aligned needs --imu (the gyro log)");
+  if (opt.remove_time_offset && !opt.aligned) {
     // The estimate lives on the IMU's time base: compare it with the reference at the instants
     // its samples describe, t_k − offset (calib/time_offset.h).
     if (opt.imu.empty()) throw Error("--remove-time-offset needs --imu (the gyro log)");
     VecX sel;
-    if (opt.mask == "movement") sel = eval::MovementMask(ref, opt.reference);
+    if (opt.mask == "movement" || (opt.mask == "auto" && ref.extra.Has("movement"))) {
+      sel = eval::MovementMask(ref, opt.reference);
+    }
     imu.t = est.t;  // equal within kSameTimestampTolerance_s
     const calib::TimeOffsetEstimate lag = calib::EstimateTimeOffset(imu, ref, sel);
     if (!lag.estimated) {
@@ -67,9 +72,21 @@ void Run(const ScoreCliOptions& opt) {
     ref.t = est.t;
   }
   VecX mask;
-  if (opt.mask == "movement") {
+  const bool movement =
+      opt.mask == "movement" || (opt.mask == "auto" && ref_raw.extra.Has("movement"));
+  if (movement) {
     eval::MovementMask(ref_raw, opt.reference);  // error if the column is missing
     mask = eval::MovementMask(ref, opt.reference);
+  }
+  Trajectory scored = est;
+  eval::ScoringAlignment aligned;
+  if (opt.aligned) {
+    imu.t = est.t;  // equal within kSameTimestampTolerance_s
+    aligned = eval::AlignForScoring(imu, est, ref, mask, opt.imu);
+    ref = aligned.reference;
+    if (movement) mask = eval::MovementMask(ref, opt.reference);
+    scored = aligned.fit.corrected;
+    time_offset_s = aligned.lag.offset_s;
   }
   // ω for the static/dynamic split: the gyro log when given (the paper's choice), else the
   // resampled reference's own rotation rate.
@@ -77,9 +94,14 @@ void Run(const ScoreCliOptions& opt) {
   if (!opt.imu.empty()) omega = imu.gyr;
   eval::ScoreOptions so;
   so.remove_heading_offset = opt.remove_heading_offset;
-  eval::OrientationMetrics m = eval::ScoreOrientation(est, ref, mask, omega, so);
-  m.time_offset_removed = opt.remove_time_offset;
+  eval::OrientationMetrics m = eval::ScoreOrientation(scored, ref, mask, omega, so);
+  m.time_offset_removed = opt.remove_time_offset || opt.aligned;
   m.time_offset_s = time_offset_s;
+  if (opt.aligned) {
+    m.constant_rotations_removed = true;
+    m.earth_rotation_deg = aligned.fit.earth_rotvec * kRadToDeg;
+    m.sensor_rotation_deg = aligned.fit.sensor_rotvec * kRadToDeg;
+  }
   if (m.all.samples == 0) {
     throw Error(opt.estimate + ": no sample could be scored against " + opt.reference +
                 " (no overlap in time, or the mask/reference select nothing)");
@@ -104,13 +126,18 @@ void Register(CLI::App& app) {
                   "IMU log (CSV or .mat) on the estimate's timestamps: its gyro splits "
                   "static/dynamic samples (default: the reference's rotation rate)");
   cmd->add_option("--mask", opt->mask,
-                  "samples to score: 'movement' (reference column movement == 1) or 'all'")
+                  "samples to score: 'movement' (reference column movement == 1), 'all', or "
+                  "'auto' (movement when the reference has that column, else all)")
       ->capture_default_str();
   cmd->add_flag("--remove-heading-offset", opt->remove_heading_offset,
                 "remove a constant heading offset first (6-axis estimates); reports it");
   cmd->add_flag("--remove-time-offset", opt->remove_time_offset,
                 "estimate the IMU's lag behind the reference from the --imu gyro "
                 "(calib/time_offset.h) and score against the reference at t - lag; reports it");
+  cmd->add_flag("--aligned", opt->aligned,
+                "score aligned: remove the IMU's lag behind the reference (from the --imu gyro), "
+                "then the constant earth- and sensor-frame rotations that best fit the estimate "
+                "(eval/aligned_scoring.h); reports them. The as-given score is the default");
   cmd->add_flag("--json", opt->json, "print one JSON object instead of a table");
   cmd->callback([opt] { Run(*opt); });
 }

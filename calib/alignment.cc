@@ -465,6 +465,16 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
   out.residual_rms_rad_s = Rms(sq);
   out.downweighted_fraction = static_cast<double>(beyond) / out.frames;
   s /= static_cast<double>(out.frames);
+  const double rms_rate = std::sqrt(s.trace());
+  if (out.residual_rms_rad_s > p.max_residual_ratio * rms_rate) {
+    std::ostringstream msg;
+    msg << "alignment: after the fit the rates still differ by " << out.residual_rms_rad_s
+        << " rad/s RMS against " << rms_rate << " rad/s RMS of rotation (above max_residual_ratio "
+        << p.max_residual_ratio
+        << "): the mocap does not show the IMU's motion (another recording, or a time offset "
+           "outside the search range)";
+    throw Error(msg.str());
+  }
   for (int a = 0; a < 3; ++a) out.excitation_rad_s[a] = std::sqrt(s(a, a));
   const Eigen::SelfAdjointEigenSolver<Mat3> es(s);
   for (int a = 0; a < 3; ++a)

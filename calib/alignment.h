@@ -62,6 +62,10 @@ struct BodyAlignmentParams {
   /// Warn when the weakest principal axis of the rotation rates has less than this fraction of
   /// the strongest's RMS rate (the rotation about it is then poorly determined). Default 0.15.
   double min_excitation_ratio = 0.15;
+  /// After the fit, a rate residual (RMS) above this fraction of the RMS rate means the mocap
+  /// does not show the IMU's motion (another recording, a wrong offset alias): error. Default
+  /// 0.5 (matching recordings leave the optical noise, ~0.1 of the rate, on the simulator).
+  double max_residual_ratio = 0.5;
   /// Ceres iterations. Default 50.
   int max_iterations = 50;
 
@@ -76,6 +80,7 @@ struct BodyAlignmentParams {
     v("estimate_drift", &estimate_drift);
     v("robust_scale", &robust_scale, io::Positive());
     v("min_excitation_ratio", &min_excitation_ratio, io::Closed(0.0, 1.0));
+    v("max_residual_ratio", &max_residual_ratio, io::Positive());
     v("max_iterations", &max_iterations, io::AtLeast(1));
   }
 };
@@ -216,7 +221,7 @@ Trajectory MocapOrientation(const MocapLog& mocap,
 /// mocap clock, NaN rows for gaps). `imu_mask`, if non-empty (size n), keeps only mocap frames
 /// whose IMU time falls on a sample where it is finite and nonzero. Throws mimu::Error when the
 /// recordings do not overlap by min_overlap_s, the rates do not correlate, too few frames
-/// remain, or Ceres fails.
+/// remain, Ceres fails, or the fitted rates leave a residual above max_residual_ratio.
 BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap_orientation,
                         const BodyAlignmentParams& params = {}, const VecX& imu_mask = VecX());
 

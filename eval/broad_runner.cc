@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "eval/aligned_scoring.h"
 
 namespace mimu::eval {
 namespace {
@@ -50,6 +51,23 @@ OrientationMetrics ScoreBroadTrial(const io::BroadTrial& trial, const Trajectory
   return ScoreOrientation(estimate, trial.reference, mask, omega, options.score);
 }
 
+OrientationMetrics ScoreBroadTrialAligned(const io::BroadTrial& trial, const Trajectory& estimate,
+                                          const BroadRunOptions& options) {
+  ScoreBroadTrial(trial, estimate, options);  // the same checks of the estimate
+  const VecX movement = MovementMask(trial.reference, trial.name);
+  const ScoringAlignment a =
+      AlignForScoring(trial.imu, estimate, trial.reference, movement, trial.name);
+  const VecX mask = MovementMask(a.reference, trial.name);
+  const MatX3 omega = options.omega_from_gyro ? trial.imu.gyr : MatX3(0, 3);
+  OrientationMetrics m = ScoreOrientation(a.fit.corrected, a.reference, mask, omega, options.score);
+  m.time_offset_removed = true;
+  m.time_offset_s = a.lag.offset_s;
+  m.constant_rotations_removed = true;
+  m.earth_rotation_deg = a.fit.earth_rotvec * kRadToDeg;
+  m.sensor_rotation_deg = a.fit.sensor_rotvec * kRadToDeg;
+  return m;
+}
+
 namespace {
 
 /// Runs and scores one trial, appending it to `run` (the shared body of both runners).
@@ -63,6 +81,7 @@ void RunOneTrial(const io::BroadTrial& trial, const BroadEstimator& estimator,
   BroadTrialResult r;
   r.name = trial.name;
   r.metrics = ScoreBroadTrial(trial, estimate, options);
+  if (options.aligned) r.aligned = ScoreBroadTrialAligned(trial, estimate, options);
   r.runtime_s = seconds;
   r.samples = trial.imu.size();
   all->push_back(r.metrics);
@@ -72,6 +91,11 @@ void RunOneTrial(const io::BroadTrial& trial, const BroadEstimator& estimator,
 
 void FinishRun(const std::vector<OrientationMetrics>& all, BroadRunResult* run) {
   run->mean = MeanOfTrials(all);
+  if (!run->trials.empty() && run->trials[0].aligned) {
+    std::vector<OrientationMetrics> aligned;
+    for (const BroadTrialResult& t : run->trials) aligned.push_back(*t.aligned);
+    run->aligned_mean = MeanOfTrials(aligned);
+  }
   run->mean_runtime_s = run->total_runtime_s / static_cast<double>(run->trials.size());
 }
 

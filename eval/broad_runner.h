@@ -6,6 +6,7 @@
 #define MIMU_EVAL_BROAD_RUNNER_H_
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,19 +28,24 @@ struct BroadRunOptions {
   /// RunBroad: only the trials whose file path contains this (empty: all), e.g. a --trials
   /// option.
   std::string path_contains;
+  /// Also score every trial aligned (eval/aligned_scoring.h), beside the as-given figures.
+  bool aligned = false;
 };
 
 struct BroadTrialResult {
   std::string name;  ///< file stem, e.g. "07_undisturbed_fast_rotation_B"
   OrientationMetrics metrics;
+  /// The aligned scores (BroadRunOptions::aligned), else empty.
+  std::optional<OrientationMetrics> aligned;
   double runtime_s = 0.0;  ///< wall time of the estimator call alone (file reading excluded)
   int samples = 0;         ///< IMU samples of the trial
 };
 
 struct BroadRunResult {
   std::string method;
-  std::vector<BroadTrialResult> trials;  ///< sorted by name
-  OrientationMetrics mean;               ///< MeanOfTrials() of the trials' metrics
+  std::vector<BroadTrialResult> trials;            ///< sorted by name
+  OrientationMetrics mean;                         ///< MeanOfTrials() of the trials' metrics
+  std::optional<OrientationMetrics> aligned_mean;  ///< ... of their aligned scores
   double mean_runtime_s = 0.0;
   double total_runtime_s = 0.0;
 };
@@ -52,6 +58,9 @@ std::vector<std::string> ListBroadTrials(const std::string& dir);
 /// is not on the IMU timestamps.
 OrientationMetrics ScoreBroadTrial(const io::BroadTrial& trial, const Trajectory& estimate,
                                    const BroadRunOptions& options = {});
+/// The same, aligned (eval/aligned_scoring.h; the lag and the rotations in the metrics).
+OrientationMetrics ScoreBroadTrialAligned(const io::BroadTrial& trial, const Trajectory& estimate,
+                                          const BroadRunOptions& options = {});
 
 /// Reads every trial of `dir` (ListBroadTrials, filtered by options.path_contains), runs
 /// `estimator` on it and scores it. Throws mimu::Error "<dir>: no trial matches '<filter>'"

@@ -125,6 +125,13 @@ nlohmann::json OrientationMetrics::ToJson() const {
   j["heading_offset_deg"] = NumberOrNull(heading_offset_deg);
   j["time_offset_removed"] = time_offset_removed;
   j["time_offset_s"] = NumberOrNull(time_offset_s);
+  j["constant_rotations_removed"] = constant_rotations_removed;
+  if (constant_rotations_removed) {
+    j["earth_rotation_deg"] = {earth_rotation_deg.x(), earth_rotation_deg.y(),
+                               earth_rotation_deg.z()};
+    j["sensor_rotation_deg"] = {sensor_rotation_deg.x(), sensor_rotation_deg.y(),
+                                sensor_rotation_deg.z()};
+  }
   return j;
 }
 

@@ -64,12 +64,19 @@ struct OrientationMetrics {
   /// (calib/time_offset.h; `mimu score --remove-time-offset`): the lag removed, s.
   bool time_offset_removed = false;
   double time_offset_s = 0.0;
+  /// Set by callers that scored after removing the constant earth- and sensor-frame rotations
+  /// that best fit the estimate to the reference (eval/aligned_scoring.h): those rotations as
+  /// rotation vectors, deg.
+  bool constant_rotations_removed = false;
+  Vec3 earth_rotation_deg = Vec3::Zero();
+  Vec3 sensor_rotation_deg = Vec3::Zero();
 
   /// Flat JSON: total_rmse_deg, heading_rmse_deg, inclination_rmse_deg, roll_rmse_deg,
   /// pitch_rmse_deg, yaw_rmse_deg, the same with _static / _dynamic before _deg
   /// (e.g. roll_rmse_static_deg), samples, samples_static, samples_dynamic, samples_in_mask,
   /// reference_nan_skipped, estimate_nan_skipped, omega_nan_skipped, heading_offset_removed,
-  /// heading_offset_deg, time_offset_removed, time_offset_s. NaN (an empty set) is written as
+  /// heading_offset_deg, time_offset_removed, time_offset_s, constant_rotations_removed and
+  /// (when removed) earth_rotation_deg, sensor_rotation_deg. NaN (an empty set) is written as
   /// null.
   nlohmann::json ToJson() const;
 };

@@ -96,6 +96,14 @@ std::string FormatMetricsReport(const OrientationMetrics& m) {
     os << "time offset removed: the IMU lags the reference by "
        << FormatNumber(1e3 * m.time_offset_s, 3) << " ms\n";
   }
+  if (m.constant_rotations_removed) {
+    os << "constant rotations removed: earth frame [" << FormatNumber(m.earth_rotation_deg.x(), 3)
+       << " " << FormatNumber(m.earth_rotation_deg.y(), 3) << " "
+       << FormatNumber(m.earth_rotation_deg.z(), 3) << "] deg, sensor frame ["
+       << FormatNumber(m.sensor_rotation_deg.x(), 3) << " "
+       << FormatNumber(m.sensor_rotation_deg.y(), 3) << " "
+       << FormatNumber(m.sensor_rotation_deg.z(), 3) << "] deg\n";
+  }
   if (m.heading_offset_removed) {
     os << "heading offset removed: " << FormatNumber(m.heading_offset_deg, 3) << " deg\n";
   }
@@ -147,7 +155,7 @@ nlohmann::json MetricsRowsToJson(const std::vector<MetricsRow>& rows) {
   return out;
 }
 
-std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs) {
+std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs, bool aligned) {
   CHECK(!runs.empty());
   std::vector<std::string> header = {"trial"};
   for (const auto& run : runs) {
@@ -162,7 +170,8 @@ std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs) {
     for (const auto& run : runs) {
       CHECK_EQ(run.trials.size(), n) << "runs over different trial sets";
       CHECK_EQ(run.trials[i].name, runs[0].trials[i].name) << "runs in different order";
-      const RmseSet& s = run.trials[i].metrics.all;
+      CHECK(!aligned || run.trials[i].aligned) << "no aligned scores";
+      const RmseSet& s = aligned ? run.trials[i].aligned->all : run.trials[i].metrics.all;
       row.push_back(FormatNumber(s.total_deg, kDegDecimals));
       row.push_back(FormatNumber(s.heading_deg, kDegDecimals));
       row.push_back(FormatNumber(s.inclination_deg, kDegDecimals));
@@ -172,9 +181,10 @@ std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs) {
   t.AddSeparator();
   std::vector<std::string> mean = {"mean"};
   for (const auto& run : runs) {
-    mean.push_back(FormatNumber(run.mean.all.total_deg, kDegDecimals));
-    mean.push_back(FormatNumber(run.mean.all.heading_deg, kDegDecimals));
-    mean.push_back(FormatNumber(run.mean.all.inclination_deg, kDegDecimals));
+    const RmseSet& s = aligned ? run.aligned_mean->all : run.mean.all;
+    mean.push_back(FormatNumber(s.total_deg, kDegDecimals));
+    mean.push_back(FormatNumber(s.heading_deg, kDegDecimals));
+    mean.push_back(FormatNumber(s.inclination_deg, kDegDecimals));
   }
   t.AddRow(mean);
   return t.Format();
@@ -184,6 +194,7 @@ nlohmann::json ToJson(const BroadRunResult& run) {
   nlohmann::json trials = nlohmann::json::array();
   for (const auto& t : run.trials) {
     nlohmann::json j = t.metrics.ToJson();
+    if (t.aligned) j["aligned"] = t.aligned->ToJson();
     j["trial"] = t.name;
     j["runtime_s"] = t.runtime_s;
     j["imu_samples"] = t.samples;
@@ -192,6 +203,7 @@ nlohmann::json ToJson(const BroadRunResult& run) {
   return {{"method", run.method},
           {"trials", trials},
           {"mean", run.mean.ToJson()},
+          {"aligned_mean", run.aligned_mean ? run.aligned_mean->ToJson() : nlohmann::json()},
           {"mean_runtime_s", run.mean_runtime_s},
           {"total_runtime_s", run.total_runtime_s}};
 }

@@ -56,7 +56,8 @@ nlohmann::json MetricsRowsToJson(const std::vector<MetricsRow>& rows);
 /// Comparison of methods over the same trials, the layout of the BROAD README table: one row
 /// per trial plus the mean, and for each run the columns total / heading / inclination (deg).
 /// Runs must list the same trials in the same order (CHECK).
-std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs);
+/// aligned: the aligned scores (runs made with BroadRunOptions::aligned) instead.
+std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs, bool aligned = false);
 /// {"method":..., "trials":[{"trial":..., "runtime_s":..., metrics...}], "mean":{...},
 ///  "mean_runtime_s":..., "total_runtime_s":...}
 nlohmann::json ToJson(const BroadRunResult& run);

@@ -317,10 +317,11 @@ TEST_F(CliTest, ErrorsAreOneLineOnStderrWithNonZeroExit) {
        "missing.csv: file does not exist"},
       {"score --estimate '" + dir_ + "/bad.csv' --reference '" + dir_ + "/ok.csv'",
        "bad.csv:3:4: field 'qy' is not a number: 'zero'"},
-      {"score --estimate '" + dir_ + "/ok.csv' --reference '" + dir_ + "/nomove.csv'",
+      {"score --estimate '" + dir_ + "/ok.csv' --reference '" + dir_ +
+           "/nomove.csv' --mask movement",
        "nomove.csv: missing required column 'movement'"},
       {"score --estimate '" + dir_ + "/ok.csv' --reference '" + dir_ + "/ok.csv' --mask some",
-       "--mask must be 'movement' or 'all'"},
+       "--mask must be 'auto', 'movement' or 'all'"},
       {"score --estimate '" + dir_ + "/ok.csv' --reference '" + dir_ + "/ok.csv' --imu '" + dir_ +
            "/imu1.csv'",
        "--imu must be on the estimate's timestamps"},
