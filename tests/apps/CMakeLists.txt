@@ -3,6 +3,7 @@ mimu_add_test(apps_tests
   SOURCES
     cli_test.cc
     calibrate_cli_test.cc
+    align_cli_test.cc
     eval_cli_test.cc
   LIBS mimu_core mimu_smoother mimu_eval nlohmann_json::nlohmann_json)
 target_compile_definitions(apps_tests PRIVATE MIMU_BINARY="$<TARGET_FILE:mimu>")
