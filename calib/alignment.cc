@@ -754,7 +754,12 @@ AlignmentResult AlignMocap(const ImuLog& imu, const MocapLog& mocap, const Align
       break;
   }
   out.alignment.q_earth_mocap = out.world.q_earth_mocap;
-  out.reference = ReferenceOnImuTimestamps(q, out.alignment, imu.t, p.max_gap_s);
+  // q_earth_imu = q_earth_mocap ⊗ q_mocap_imu (the same resampling, rotated into ENU).
+  out.reference = q_mocap_imu;
+  for (int k = 0; k < out.reference.size(); ++k) {
+    if (out.reference.q_wxyz.row(k).hasNaN()) continue;
+    out.reference.set_q(k, (out.alignment.q_earth_mocap * q_mocap_imu.q(k)).normalized());
+  }
   return out;
 }
 
