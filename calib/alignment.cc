@@ -70,6 +70,13 @@ struct GyroIntegral {
   }
   /// Mean rate over [a, b].
   Vec3 Mean(double a, double b) const { return (At(b) - At(a)) / (b - a); }
+  /// The rate at `time`: G's slope there (the sample whose interval holds it).
+  Vec3 Rate(double time) const {
+    const int n = static_cast<int>(t.size());
+    int j = static_cast<int>(std::upper_bound(t.begin(), t.end(), time) - t.begin()) - 1;
+    j = std::clamp(j, 0, n - 2);
+    return (g[j + 1] - g[j]) / (t[j + 1] - t[j]);
+  }
 };
 
 /// The mocap body rates: per usable frame j, the window [lo, hi] on the mocap clock (relative
@@ -491,15 +498,6 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
     out.warnings.push_back(msg.str());
   }
   {
-    std::vector<double*> blocks = {delta, b, d};
-    if (p.estimate_drift) blocks.push_back(e);
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = blocks;
-    eo.num_threads = 2;
-    std::vector<double> res;
-    ceres::CRSMatrix jac;
-    problem.Evaluate(eo, nullptr, &res, nullptr, &jac);
-    const int np = jac.num_cols;
     // Sandwich covariance H⁻¹ S H⁻¹ (H = JᵀJ) with the noise that dominates the residuals
     // modelled as what it is: a frame's rate is the difference of the orientations h frames
     // either side, r_j ∋ −R (n_{j+h} − n_{j−h}) / w_j for per-frame optical rotation noise n_i
@@ -507,25 +505,41 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
     // lag 2h, where the shared frame enters with the opposite sign) and their sum telescopes.
     // S = σ_n² Σ_i u_i u_iᵀ with u_i = Σ_j J_jᵀ ∂r_j/∂n_i, and σ_n² from the residuals,
     // E|r|² = 6 σ_n² / w². The white-noise σ² H⁻¹ would overstate the errors several times.
-    const int nb = jac.num_rows / 3;
+    // Jacobians at the solution, analytic (cheaper than Ceres' evaluation into a sparse matrix
+    // for 10⁵ blocks): columns φ (R → R Exp(φ)), bias, d and, with the drift, e; each frame's
+    // rows weighted by √ρ' of the Huber loss, as the solver saw them.
+    const int np = p.estimate_drift ? 8 : 7;
+    const int nb = static_cast<int>(use.size());
     Eigen::MatrixXd h = Eigen::MatrixXd::Zero(np, np);
-    Eigen::MatrixXd jb(3, np);
+    Eigen::Matrix<double, 3, Eigen::Dynamic> jb(3, np);
     const int frames_total = mocap.size();
     Eigen::MatrixXd u = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(frames_total) * np, 3);
     double sum_w2r2 = 0.0;
+    const double scale = 1.0 + e[0] * kPpm;
     for (int bi = 0; bi < nb; ++bi) {
-      jb.setZero();
-      double r2 = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        const int rr = 3 * bi + a;
-        for (int k = jac.rows[rr]; k < jac.rows[rr + 1]; ++k) jb(a, jac.cols[k]) = jac.values[k];
-        r2 += res[rr] * res[rr];
-      }
-      h += jb.transpose() * jb;
       const int j = use[bi];
+      const double ta = ImuTimeOf(mr.lo[j], d[0], e[0], c), tb = ImuTimeOf(mr.hi[j], d[0], e[0], c);
+      const Vec3 mean = gi.Mean(ta, tb);
+      const Vec3 res = mean - out.gyro_bias_rad_s - r * mr.w[j];
+      const double rn = res.norm();
+      const double wt = rn > out.huber_scale_rad_s ? std::sqrt(out.huber_scale_rad_s / rn) : 1.0;
+      const Vec3 ga = gi.Rate(ta), gb = gi.Rate(tb);
+      const double span = tb - ta;
+      auto dmean = [&](double da, double db) -> Vec3 {
+        return (gb * db - ga * da) / span - mean * (db - da) / span;
+      };
+      jb.block<3, 3>(0, 0) = r * Skew(mr.w[j]);
+      jb.block<3, 3>(0, 3) = -Mat3::Identity();
+      jb.col(6) = dmean(-1.0 / scale, -1.0 / scale);
+      if (p.estimate_drift) {
+        jb.col(7) = dmean(-(mr.lo[j] - c - d[0]) * kPpm / (scale * scale),
+                          -(mr.hi[j] - c - d[0]) * kPpm / (scale * scale));
+      }
+      jb *= wt;
+      h += jb.transpose() * jb;
       const double w = mr.hi[j] - mr.lo[j];
-      sum_w2r2 += w * w * r2;
-      const Eigen::MatrixXd jr = jb.transpose() * r / w;  // np x 3
+      sum_w2r2 += w * w * wt * wt * res.squaredNorm();
+      const Eigen::MatrixXd jr = jb.transpose() * r * (wt / w);  // np x 3
       const int f = mr.frame[j];
       u.block(static_cast<Eigen::Index>(f + mr.half) * np, 0, np, 3) -= jr;
       u.block(static_cast<Eigen::Index>(f - mr.half) * np, 0, np, 3) += jr;
