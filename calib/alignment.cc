@@ -515,6 +515,8 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
     const int frames_total = mocap.size();
     Eigen::MatrixXd u = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(frames_total) * np, 3);
     double sum_w2r2 = 0.0;
+    double half_num[2] = {0.0, 0.0}, half_den[2] = {0.0, 0.0}, half_t[2] = {0.0, 0.0};
+    int half_n[2] = {0, 0};
     const double scale = 1.0 + e[0] * kPpm;
     for (int bi = 0; bi < nb; ++bi) {
       const int j = use[bi];
@@ -539,6 +541,12 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
       h += jb.transpose() * jb;
       const double w = mr.hi[j] - mr.lo[j];
       sum_w2r2 += w * w * wt * wt * res.squaredNorm();
+      // The offset each half of the log prefers: one Gauss-Newton step on d alone.
+      const int half = bi < nb / 2 ? 0 : 1;
+      half_num[half] += jb.col(6).dot(wt * res);
+      half_den[half] += jb.col(6).squaredNorm();
+      half_t[half] += mr.t[j];
+      ++half_n[half];
       const Eigen::MatrixXd jr = jb.transpose() * r * (wt / w);  // np x 3
       const int f = mr.frame[j];
       u.block(static_cast<Eigen::Index>(f + mr.half) * np, 0, np, 3) -= jr;
@@ -569,6 +577,23 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
         out.clock_drift_std_ppm = std::sqrt(std::max(0.0, cov(7, 7)));
       }
       out.time_offset_std_s = std::sqrt(std::max(0.0, var_tau));
+      // Without the drift, a clock drift shows as halves that prefer different offsets. Each
+      // half's offset has about √2 the whole log's standard error, their difference about 2×.
+      if (!p.estimate_drift && half_n[0] > 0 && half_n[1] > 0 && half_den[0] > 0 &&
+          half_den[1] > 0 && out.time_offset_std_s > 0.0) {
+        const double split = -half_num[1] / half_den[1] + half_num[0] / half_den[0];
+        const double span = half_t[1] / half_n[1] - half_t[0] / half_n[0];
+        out.drift_hint_ppm = span > 0.0 ? split / span / kPpm : 0.0;
+        const double z = std::abs(split) / (2.0 * out.time_offset_std_s);
+        if (z > p.drift_warning_z && std::abs(split) > p.drift_warning_s) {
+          std::ostringstream msg;
+          msg.precision(3);
+          msg << "the two halves of the log prefer time offsets " << 1e3 * split << " ms apart ("
+              << z << " standard errors; a clock drift of about " << out.drift_hint_ppm
+              << " ppm): the offset is right at the log's centre only; use --estimate-drift";
+          out.warnings.push_back(msg.str());
+        }
+      }
     } else {
       out.warnings.push_back("the body/time fit's normal matrix is singular: no standard errors");
     }

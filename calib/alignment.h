@@ -66,6 +66,12 @@ struct BodyAlignmentParams {
   /// does not show the IMU's motion (another recording, a wrong offset alias): error. Default
   /// 0.5 (matching recordings leave the optical noise, ~0.1 of the rate, on the simulator).
   double max_residual_ratio = 0.5;
+  /// Without estimate_drift: warn when the two halves of the log prefer offsets that differ by
+  /// more than drift_warning_z standard errors and by more than drift_warning_s (a drifting
+  /// clock that matters). Defaults 5 and 0.5 ms (at 5 rad/s, 0.15° of orientation at the
+  /// ends; BROAD's synchronised trials differ by 0.1–0.2 ms).
+  double drift_warning_z = 5.0;
+  double drift_warning_s = 0.5e-3;
   /// Ceres iterations. Default 50.
   int max_iterations = 50;
 
@@ -81,6 +87,8 @@ struct BodyAlignmentParams {
     v("robust_scale", &robust_scale, io::Positive());
     v("min_excitation_ratio", &min_excitation_ratio, io::Closed(0.0, 1.0));
     v("max_residual_ratio", &max_residual_ratio, io::Positive());
+    v("drift_warning_z", &drift_warning_z, io::Positive());
+    v("drift_warning_s", &drift_warning_s, io::AtLeast(0.0));
     v("max_iterations", &max_iterations, io::AtLeast(1));
   }
 };
@@ -153,6 +161,8 @@ struct BodyAlignment {
   double time_offset_s = 0.0;    ///< τ in t_mocap = (1 + ε) t_imu + τ
   double clock_drift_ppm = 0.0;  ///< ε · 1e6 (0 unless estimated)
   bool drift_estimated = false;
+  /// Without the drift: the drift the two halves' preferred offsets imply, ppm (a hint).
+  double drift_hint_ppm = 0.0;
   /// Standard errors: rotation about the IMU axes (deg), bias (rad/s), offset (s), drift (ppm),
   /// from a sandwich covariance that allows for the residuals' serial correlation (neighbouring
   /// rate windows share their optical noise; Newey & West 1987, see alignment.cc).

@@ -41,6 +41,7 @@ io::Json AlignmentResultToJson(const calib::AlignmentResult& r,
   diag["orientation_from"] = r.from_markers ? "markers" : "quaternions";
   diag["marker_gaps"] = r.marker_gaps;
   diag["body"] = {{"drift_estimated", b.drift_estimated},
+                  {"drift_hint_ppm", b.drift_hint_ppm},
                   {"coarse_time_offset_s", b.coarse_offset_s},
                   {"coarse_correlation", b.coarse_correlation},
                   {"frames", b.frames},

@@ -223,6 +223,28 @@ TEST(AlignmentSimTest, TenMinuteLogDeterminesTheDrift) {
   EXPECT_LT(e.body_deg, kMaxBodyDeg);
 }
 
+TEST(AlignmentSimTest, OffsetOnlyFitOfADriftingLogWarns) {
+  // The same 10-minute log (true drift −28.7 ppm, 17 ms over the log) without drift
+  // estimation: the halves prefer offsets ~8 ms apart, far beyond their standard errors, so
+  // the fit warns and its hint is near the true drift (measured −28 ppm, within 3 ppm).
+  SimCase c;
+  c.repeats = 22;
+  const sim::SimOutput& sim = Simulate(c);
+  const AlignmentResult r = AlignSim(sim, ParamsFor(false, false));
+  bool warned = false;
+  for (const std::string& w : r.body.warnings)
+    warned = warned || w.find("--estimate-drift") != std::string::npos;
+  EXPECT_TRUE(warned);
+  EXPECT_NEAR(r.body.drift_hint_ppm, sim.true_alignment.clock_drift_ppm, 3.0);
+  // A log whose clocks do not drift does not warn.
+  SimCase still = c;
+  still.clock_drift_ppm = 0.0;
+  const AlignmentResult r0 = AlignSim(Simulate(still), ParamsFor(false, false));
+  for (const std::string& w : r0.body.warnings)
+    EXPECT_EQ(w.find("--estimate-drift"), std::string::npos) << w;
+  EXPECT_LT(std::abs(r0.body.drift_hint_ppm), 1.0);
+}
+
 TEST(AlignmentSimTest, OffsetAloneWhenTheClocksDoNotDrift) {
   for (int seed = 1; seed <= 3; ++seed) {
     SCOPED_TRACE("seed " + std::to_string(seed));
