@@ -5,6 +5,7 @@
 // Method dispatch, runners and tables are in eval/ (estimators.h, broad_runner.h,
 // paper_tests.h, tables.h).
 #include <algorithm>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -118,7 +119,9 @@ void RunBroadCommand(const BroadCliOptions& o) {
   const std::string dir = o.dir.empty() ? eval::DefaultBroadDir() : o.dir;
   std::vector<io::BroadTrial> trials;
   for (const std::string& path : eval::ListBroadTrials(dir)) {
-    if (!o.trials.empty() && path.find(o.trials) == std::string::npos) continue;
+    if (!o.trials.empty() &&
+        std::filesystem::path(path).filename().string().find(o.trials) == std::string::npos)
+      continue;
     trials.push_back(io::ReadBroadMat(path));
   }
   if (trials.empty()) throw Error(dir + ": no BROAD trial matches --trials '" + o.trials + "'");

@@ -108,7 +108,10 @@ BroadRunResult RunBroad(const std::string& dir, const std::string& method,
   std::vector<OrientationMetrics> all;
   // One trial in memory at a time.
   for (const std::string& path : ListBroadTrials(dir)) {
-    if (path.find(options.path_contains) == std::string::npos) continue;
+    // The file name only: a directory name (a temp dir with a process id) must not match.
+    if (std::filesystem::path(path).filename().string().find(options.path_contains) ==
+        std::string::npos)
+      continue;
     RunOneTrial(io::ReadBroadMat(path), estimator, options, &run, &all);
   }
   if (run.trials.empty()) throw Error(dir + ": no trial matches '" + options.path_contains + "'");

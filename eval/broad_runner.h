@@ -25,8 +25,8 @@ struct BroadRunOptions {
   /// Angular velocity for the static/dynamic split: true = the gyro log (the paper's choice,
   /// Section 3.1: "angular velocity measured by the MIMU"), false = from the reference.
   bool omega_from_gyro = true;
-  /// RunBroad: only the trials whose file path contains this (empty: all), e.g. a --trials
-  /// option.
+  /// RunBroad: only the trials whose file name (not its directory) contains this (empty: all),
+  /// e.g. a --trials option.
   std::string path_contains;
   /// Also score every trial aligned (eval/aligned_scoring.h), beside the as-given figures.
   bool aligned = false;

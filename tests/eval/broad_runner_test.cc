@@ -16,8 +16,8 @@ constexpr char kTrialA[] = "07_undisturbed_fast_rotation_B";
 constexpr char kTrialB[] = "02_undisturbed_slow_rotation_B";
 
 /// A directory with symlinks to two BROAD trials (listed in reverse so sorting is tested).
-std::string TwoTrialDir() {
-  const std::string dir = mimu::testing::MakeTempDir("broad_runner");
+std::string TwoTrialDir(const std::string& tag = "broad_runner") {
+  const std::string dir = mimu::testing::MakeTempDir(tag);
   for (const char* stem : {kTrialA, kTrialB}) {
     std::filesystem::create_symlink(mimu::testing::BroadTrialPath(stem), dir + "/" + stem + ".mat");
   }
@@ -41,7 +41,9 @@ BroadEstimator RotatedReference(double deg) {
 TEST(BroadRunnerTest, PathFilterSelectsTrialsAndRejectsAnEmptySelection) {
   MIMU_SKIP_WITHOUT_BROAD(kTrialA);
   MIMU_SKIP_WITHOUT_BROAD(kTrialB);
-  const std::string dir = TwoTrialDir();
+  // The directory's own name contains the filter: only file names may match (a temp dir named
+  // with a process id such as 12307 once made "07_" select both trials).
+  const std::string dir = TwoTrialDir("runner_07_");
   BroadRunOptions options;
   options.path_contains = "07_";
   const BroadRunResult run = RunBroad(dir, "rotated10", RotatedReference(10.0), options);
