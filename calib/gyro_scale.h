@@ -24,11 +24,14 @@ struct GyroScaleParams {
   /// A pair counts as a rotation when the up direction turned by more than this, deg;
   /// default 20 (smaller turns say little about the scale).
   double min_turn_deg = 20.0;
+  /// Ceres iterations; default 50 (the start, identity scale, is close for MEMS gyros).
+  int max_iterations = 50;
 
   template <class V>
   void Visit(V& v) {
     v("min_rotations", &min_rotations, io::AtLeast(5));
     v("min_turn_deg", &min_turn_deg, io::Positive());
+    v("max_iterations", &max_iterations, io::AtLeast(1));
   }
 };
 

@@ -432,7 +432,11 @@ void StandardErrors(ceres::Problem* problem, const std::vector<double*>& free_bl
     if (w > 0.0) H += row * row.transpose() / w;
   }
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(H);
-  if (!lu.isInvertible()) return;
+  if (!lu.isInvertible()) {
+    fit->warnings.push_back(
+        "the fit's normal matrix is singular: no standard errors (they are written as 0)");
+    return;
+  }
   const Eigen::MatrixXd C = lu.inverse();
   int col = 3;
   for (int i = 0; i < 3; ++i) fit->hard_iron_std(i) = std::sqrt(C(i, i));
@@ -576,7 +580,7 @@ void CheckFinishedFit(MagFitType type, const MagFitParams& p, MagFit* fit) {
     Refuse(type, "the soft iron A is near-singular (condition number " + Fixed(fit->condition, 1) +
                      ", at most " + Fixed(p.max_condition, 1) + " allowed)");
   }
-  if (fit->downweighted_fraction > 0.3) {
+  if (fit->downweighted_fraction > p.max_downweighted_fraction) {
     fit->warnings.push_back(Fixed(100.0 * fit->downweighted_fraction, 1) +
                             " % of the readings were down-weighted: much of the log may be "
                             "magnetically disturbed");

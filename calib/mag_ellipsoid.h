@@ -89,6 +89,9 @@ struct MagFitParams {
   /// Refuse when A's condition number (largest / smallest singular value) exceeds this;
   /// default 5 (a soft iron that strong means readings near saturation or a wrong model).
   double max_condition = 5.0;
+  /// Warn when more than this fraction of the readings is down-weighted by the robust loss
+  /// (much of the log magnetically disturbed); default 0.3.
+  double max_downweighted_fraction = 0.3;
   /// Ceres iterations; default 50 (the algebraic start is close, so few are needed).
   int max_iterations = 50;
 
@@ -108,6 +111,7 @@ struct MagFitParams {
     v("acc_norm_tolerance", &acc_norm_tolerance, io::Positive());
     v("min_second_axis", &min_second_axis, io::Closed(0.0, 0.5));
     v("max_condition", &max_condition, io::AtLeast(1.0));
+    v("max_downweighted_fraction", &max_downweighted_fraction, io::Closed(0.0, 1.0));
     v("max_iterations", &max_iterations, io::AtLeast(1));
   }
 };

@@ -127,7 +127,28 @@ Json ToJson(const Calibration& c) {
   return j;
 }
 
+namespace {
+
+/// Reads the optional "version" of a calibration or alignment file: a format newer than this
+/// reader knows (1) is an error rather than a silent misreading.
+void CheckFormatVersion(const Json& j, const std::string& source) {
+  constexpr int kKnownVersion = 1;
+  if (!j.is_object() || !j.contains("version")) return;
+  const Json& v = j["version"];
+  if (!v.is_number_integer() || v.get<long long>() < 1) {
+    KeyError(source, "version", "must be a positive integer, got " + v.dump());
+  }
+  if (v.get<long long>() > kKnownVersion) {
+    KeyError(source, "version",
+             "format version " + v.dump() + " is newer than this mimukit reads (" +
+                 std::to_string(kKnownVersion) + ")");
+  }
+}
+
+}  // namespace
+
 Calibration CalibrationFromJson(const Json& j, const std::string& source) {
+  CheckFormatVersion(j, source);
   Calibration c;
   // Other keys may sit beside the sections (truth.json of the simulator carries noise figures
   // and the alignment), but a calibration that would change nothing is a mistake: no section
@@ -184,6 +205,7 @@ Json ToJson(const Alignment& a) {
 }
 
 Alignment AlignmentFromJson(const Json& j, const std::string& source) {
+  CheckFormatVersion(j, source);
   Alignment a;
   // Nested under "alignment" (truth.json, older files) or at the top level (mimu align).
   const Json* s = Section(j, "alignment", source);

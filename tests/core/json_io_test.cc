@@ -136,6 +136,23 @@ TEST(JsonIoTest, ErrorsNameSourceAndKey) {
                       {"params", "'on'", "true or false"});
 }
 
+TEST(JsonIoTest, NewerOrBadFormatVersionsAreErrors) {
+  // calib.json and alignment.json carry "version": 1; a newer format must not be misread.
+  const Json cal = {{"version", 1}, {"gyroscope", {{"bias_rad_s", {0.1, 0.2, 0.3}}}}};
+  EXPECT_NEAR(CalibrationFromJson(cal, "c.json").gyr_bias.y(), 0.2, 0.0);
+  Json newer = cal;
+  newer["version"] = 2;
+  testing::ExpectErrorContains([&] { CalibrationFromJson(newer, "c.json"); },
+                               {"c.json", "version", "newer"});
+  Json bad = cal;
+  bad["version"] = "one";
+  testing::ExpectErrorContains([&] { CalibrationFromJson(bad, "c.json"); },
+                               {"c.json", "version", "positive integer"});
+  Json al = ToJson(Alignment())["alignment"];
+  al["version"] = 3;
+  testing::ExpectErrorContains([&] { AlignmentFromJson(al, "a.json"); }, {"a.json", "newer"});
+}
+
 TEST(JsonIoTest, FileErrorsNamePathAndPosition) {
   const std::string dir = mimu::testing::MakeTempDir("json_bad");
   ExpectErrorContains([&] { ReadJsonFile(dir + "/none.json"); }, {"none.json", "does not exist"});
