@@ -69,12 +69,6 @@ void Run(const AlignCliOptions& o) {
     imu = io::CalibrationFromJson(io::ReadJsonFile(o.calibration), o.calibration).Apply(imu);
   }
   const MocapLog mocap = io::ReadMocapCsv(o.mocap);
-  if (params.world_source == calib::WorldSource::kFromTrajectory &&
-      (traj.size() != imu.size() || (traj.t - imu.t).cwiseAbs().maxCoeff() > 1e-6)) {
-    throw Error(trajectory + ": the trajectory must be on the IMU's timestamps (" +
-                std::to_string(traj.size()) + " samples, " + o.imu + " has " +
-                std::to_string(imu.size()) + ")");
-  }
   const calib::AlignmentResult r = calib::AlignMocap(
       imu, mocap, params,
       params.world_source == calib::WorldSource::kFromTrajectory ? &traj : nullptr);

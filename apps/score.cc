@@ -3,9 +3,9 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "apps/commands.h"
-#include "calib/time_offset.h"
 #include "core/error.h"
 #include "core/io/broad_mat.h"
 #include "core/io/csv.h"
@@ -50,43 +50,38 @@ void Run(const ScoreCliOptions& opt) {
                   " in " + opt.estimate + ")");
     }
   }
-  double time_offset_s = 0.0;
-  if (opt.aligned && opt.imu.empty()) throw Error("--aligned needs --imu (the gyro log)");
-  if (opt.remove_time_offset && !opt.aligned) {
-    // The estimate lives on the IMU's time base: compare it with the reference at the instants
-    // its samples describe, t_k − offset (calib/time_offset.h).
-    if (opt.imu.empty()) throw Error("--remove-time-offset needs --imu (the gyro log)");
-    VecX sel;
-    if (opt.mask == "movement" || (opt.mask == "auto" && ref.extra.Has("movement"))) {
-      sel = eval::MovementMask(ref, opt.reference);
-    }
-    imu.t = est.t;  // equal within kSameTimestampTolerance_s
-    const calib::TimeOffsetEstimate lag = calib::EstimateTimeOffset(imu, ref, sel);
-    if (!lag.estimated) {
-      throw Error(opt.imu + ": --remove-time-offset: no time offset could be estimated against " +
-                  opt.reference + ": " + lag.why);
-    }
-    time_offset_s = lag.offset_s;
-    const VecX shifted = est.t.array() - time_offset_s;
-    ref = ResampleOrientation(ref_raw, shifted);
-    ref.t = est.t;
-  }
-  VecX mask;
   const bool movement =
       opt.mask == "movement" || (opt.mask == "auto" && ref_raw.extra.Has("movement"));
+  VecX mask;
   if (movement) {
     eval::MovementMask(ref_raw, opt.reference);  // error if the column is missing
     mask = eval::MovementMask(ref, opt.reference);
   }
+  // --remove-time-offset / --aligned: the estimate lives on the IMU's time base, so it is
+  // compared with the reference at the instants its samples describe, t_k − lag
+  // (eval/aligned_scoring.h); --aligned also removes the constant rotations.
+  double time_offset_s = 0.0;
   Trajectory scored = est;
   eval::ScoringAlignment aligned;
-  if (opt.aligned) {
+  if (opt.remove_time_offset || opt.aligned) {
+    if (opt.imu.empty()) {
+      throw Error(std::string(opt.aligned ? "--aligned" : "--remove-time-offset") +
+                  " needs --imu (the gyro log)");
+    }
     imu.t = est.t;  // equal within kSameTimestampTolerance_s
-    aligned = eval::AlignForScoring(imu, est, ref, mask, opt.imu);
-    ref = aligned.reference;
+    const std::string name = opt.imu + ": " + (opt.aligned ? "--aligned" : "--remove-time-offset") +
+                             " against " + opt.reference;
+    if (opt.aligned) {
+      aligned = eval::AlignForScoring(imu, est, ref, ref_raw, mask, name);
+      ref = aligned.reference;
+      scored = aligned.fit.corrected;
+      time_offset_s = aligned.lag.offset_s;
+    } else {
+      eval::ReferenceAtLag at = eval::ReadReferenceAtImuLag(imu, ref, ref_raw, mask, name);
+      ref = std::move(at.reference);
+      time_offset_s = at.lag.offset_s;
+    }
     if (movement) mask = eval::MovementMask(ref, opt.reference);
-    scored = aligned.fit.corrected;
-    time_offset_s = aligned.lag.offset_s;
   }
   // ω for the static/dynamic split: the gyro log when given (the paper's choice), else the
   // resampled reference's own rotation rate.

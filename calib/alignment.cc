@@ -59,12 +59,16 @@ struct GyroIntegral {
   double front() const { return t.front(); }
   double back() const { return t.back(); }
 
+  /// The sample interval [t_j, t_{j+1}] that holds `time` (clamped to the log).
+  int Segment(double time) const {
+    const int n = static_cast<int>(t.size());
+    const int j = static_cast<int>(std::upper_bound(t.begin(), t.end(), time) - t.begin()) - 1;
+    return std::clamp(j, 0, n - 2);
+  }
+
   template <typename T>
   Eigen::Matrix<T, 3, 1> At(const T& time) const {
-    const double s = Value(time);
-    const int n = static_cast<int>(t.size());
-    int j = static_cast<int>(std::upper_bound(t.begin(), t.end(), s) - t.begin()) - 1;
-    j = std::clamp(j, 0, n - 2);
+    const int j = Segment(Value(time));
     const T f = (time - t[j]) / (t[j + 1] - t[j]);
     return g[j].cast<T>() + f * (g[j + 1] - g[j]).cast<T>();
   }
@@ -72,9 +76,7 @@ struct GyroIntegral {
   Vec3 Mean(double a, double b) const { return (At(b) - At(a)) / (b - a); }
   /// The rate at `time`: G's slope there (the sample whose interval holds it).
   Vec3 Rate(double time) const {
-    const int n = static_cast<int>(t.size());
-    int j = static_cast<int>(std::upper_bound(t.begin(), t.end(), time) - t.begin()) - 1;
-    j = std::clamp(j, 0, n - 2);
+    const int j = Segment(time);
     return (g[j + 1] - g[j]) / (t[j + 1] - t[j]);
   }
 };
@@ -719,14 +721,21 @@ WorldAlignment AlignWorldFromImu(const ImuLog& imu, const Trajectory& q_mocap_im
   return w;
 }
 
+namespace {
+
+/// Throws unless `traj` is on the timestamps `t` (within 1e-6 s).
+void CheckOnImuTimestamps(const Trajectory& traj, const VecX& t) {
+  if (traj.size() != t.size() || (traj.size() > 0 && (traj.t - t).cwiseAbs().maxCoeff() > 1e-6)) {
+    throw Error("world alignment: the trajectory must be on the IMU timestamps (" +
+                std::to_string(traj.size()) + " samples against " + std::to_string(t.size()) + ")");
+  }
+}
+
+}  // namespace
+
 WorldAlignment AlignWorldFromTrajectory(const Trajectory& q_earth_imu,
                                         const Trajectory& q_mocap_imu) {
-  if (q_earth_imu.size() != q_mocap_imu.size() ||
-      (q_earth_imu.size() > 0 && (q_earth_imu.t - q_mocap_imu.t).cwiseAbs().maxCoeff() > 1e-6)) {
-    throw Error("world alignment: the trajectory must be on the IMU timestamps (" +
-                std::to_string(q_earth_imu.size()) + " samples against " +
-                std::to_string(q_mocap_imu.size()) + ")");
-  }
+  CheckOnImuTimestamps(q_earth_imu, q_mocap_imu.t);
   WorldAlignment w;
   w.source = WorldSource::kFromTrajectory;
   std::vector<Quat> q;
@@ -770,10 +779,18 @@ WorldAlignment AlignWorldFromTrajectory(const Trajectory& q_earth_imu,
 AlignmentResult AlignMocap(const ImuLog& imu, const MocapLog& mocap, const AlignmentParams& p,
                            const Trajectory* world_trajectory) {
   io::CheckParams(p, "alignment params");
+  if (p.world_source == WorldSource::kFromTrajectory) {
+    // Before the fit, so that a wrong trajectory fails at once.
+    if (world_trajectory == nullptr) {
+      throw Error("alignment: world_source from-trajectory needs a trajectory");
+    }
+    CheckOnImuTimestamps(*world_trajectory, imu.t);
+  }
   AlignmentResult out;
   out.from_markers = p.orientation_from == OrientationSource::kMarkers ||
                      (p.orientation_from == OrientationSource::kAuto && !mocap.has_orientation());
-  const Trajectory q = MocapOrientation(mocap, p.orientation_from, p.markers, &out.marker_gaps);
+  out.mocap_orientation = MocapOrientation(mocap, p.orientation_from, p.markers, &out.marker_gaps);
+  const Trajectory& q = out.mocap_orientation;
   out.body = AlignBody(imu, q, p.body);
   out.alignment.q_imu_marker = out.body.q_imu_marker;
   out.alignment.time_offset_s = out.body.time_offset_s;
@@ -784,9 +801,6 @@ AlignmentResult AlignMocap(const ImuLog& imu, const MocapLog& mocap, const Align
       out.world = AlignWorldFromImu(imu, q_mocap_imu, p.world);
       break;
     case WorldSource::kFromTrajectory:
-      if (world_trajectory == nullptr) {
-        throw Error("alignment: world_source from-trajectory needs a trajectory");
-      }
       out.world = AlignWorldFromTrajectory(*world_trajectory, q_mocap_imu);
       break;
     case WorldSource::kNone:

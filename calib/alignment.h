@@ -216,6 +216,9 @@ struct AlignmentResult {
   /// The mocap reference as q_earth_imu on the IMU timestamps (NaN rows: gaps, or outside the
   /// mocap recording).
   Trajectory reference;
+  /// q_mocap_marker on the mocap clock as the fit used it (the log's quaternions or the
+  /// marker fit; MocapOrientation()).
+  Trajectory mocap_orientation;
   int marker_gaps = 0;        ///< mocap frames without an orientation from the markers
   bool from_markers = false;  ///< orientation fitted from marker columns
 };

@@ -14,18 +14,32 @@
 
 namespace mimu::eval {
 
+/// The IMU's lag behind a reference and the reference read at t − lag.
+struct ReferenceAtLag {
+  calib::TimeOffsetEstimate lag;  ///< the IMU's lag behind the reference
+  Trajectory reference;           ///< `source` read at t − lag, on the reference's t
+};
+
+/// The lag from `imu`'s gyro against `reference` (on the IMU's timestamps, within 1e-6 s)
+/// over the samples where `mask` is finite and nonzero (empty: all), and `source` (the
+/// reference as read, any timestamps; gaps stay gaps, extra columns carried) resampled at
+/// t − lag: one interpolation from the original samples. Throws mimu::Error naming `name`
+/// when no lag can be estimated.
+ReferenceAtLag ReadReferenceAtImuLag(const ImuLog& imu, const Trajectory& reference,
+                                     const Trajectory& source, const VecX& mask,
+                                     const std::string& name);
+
 struct ScoringAlignment {
   calib::TimeOffsetEstimate lag;  ///< the IMU's lag behind the reference
   Trajectory reference;           ///< the reference read at t − lag, on the estimate's t
   calib::ConstantRotations fit;   ///< fit.corrected: the estimate with the rotations removed
 };
 
-/// Aligns `reference` (on the estimate's timestamps, `movement` etc. carried) to `estimate`
-/// using `imu`'s gyro (on the same timestamps), over the samples where `mask` is finite and
-/// nonzero (empty: all). Throws mimu::Error naming `source` when no lag can be estimated.
+/// ReadReferenceAtImuLag, then the constant rotations of `estimate` (on the same timestamps)
+/// against the reference at the lag over the mask.
 ScoringAlignment AlignForScoring(const ImuLog& imu, const Trajectory& estimate,
-                                 const Trajectory& reference, const VecX& mask,
-                                 const std::string& source);
+                                 const Trajectory& reference, const Trajectory& source,
+                                 const VecX& mask, const std::string& name);
 
 }  // namespace mimu::eval
 

@@ -17,9 +17,7 @@ AlignmentErrors CompareAlignment(const calib::AlignmentResult& est, const sim::S
   e.world_tilt_deg = w.inclination * kRadToDeg;
   e.world_heading_deg = w.heading * kRadToDeg;
   // The estimated mocap orientation read at the true mocap times of the IMU samples.
-  const Trajectory q_mm =
-      calib::MocapOrientation(sim.mocap, est.from_markers ? calib::OrientationSource::kMarkers
-                                                          : calib::OrientationSource::kQuaternions);
+  const Trajectory& q_mm = est.mocap_orientation;
   Alignment at_true_time = tru;
   at_true_time.q_earth_mocap = Quat::Identity();
   at_true_time.q_imu_marker = est.alignment.q_imu_marker;

@@ -55,8 +55,8 @@ OrientationMetrics ScoreBroadTrialAligned(const io::BroadTrial& trial, const Tra
                                           const BroadRunOptions& options) {
   ScoreBroadTrial(trial, estimate, options);  // the same checks of the estimate
   const VecX movement = MovementMask(trial.reference, trial.name);
-  const ScoringAlignment a =
-      AlignForScoring(trial.imu, estimate, trial.reference, movement, trial.name);
+  const ScoringAlignment a = AlignForScoring(trial.imu, estimate, trial.reference, trial.reference,
+                                             movement, trial.name + ": aligned scoring");
   const VecX mask = MovementMask(a.reference, trial.name);
   const MatX3 omega = options.omega_from_gyro ? trial.imu.gyr : MatX3(0, 3);
   OrientationMetrics m = ScoreOrientation(a.fit.corrected, a.reference, mask, omega, options.score);

@@ -440,7 +440,7 @@ void RunTiming() {
     AlignmentParams p;
     p.orientation_from = c.from;
     p.body.estimate_drift = c.drift;
-    std::vector<double> total, cpu, orient, body, ref1, world, ref2;
+    std::vector<double> total, cpu;
     std::string error;
     for (int i = 0; i < kTimingRuns; ++i) {
       const Run r = Align(imu, sim.mocap, p);
@@ -450,29 +450,6 @@ void RunTiming() {
       }
       total.push_back(r.ms);
       cpu.push_back(r.cpu_ms);
-      // The same stages through the public functions AlignMocap is built of.
-      auto t0 = std::chrono::steady_clock::now();
-      const Trajectory q = mimu::calib::MocapOrientation(sim.mocap, p.orientation_from, p.markers);
-      orient.push_back(Ms(t0));
-      t0 = std::chrono::steady_clock::now();
-      const mimu::calib::BodyAlignment ba = mimu::calib::AlignBody(imu, q, p.body);
-      body.push_back(Ms(t0));
-      mimu::Alignment al;
-      al.q_imu_marker = ba.q_imu_marker;
-      al.time_offset_s = ba.time_offset_s;
-      al.clock_drift_ppm = ba.clock_drift_ppm;
-      t0 = std::chrono::steady_clock::now();
-      const Trajectory q_mocap_imu =
-          mimu::calib::ReferenceOnImuTimestamps(q, al, imu.t, p.max_gap_s);
-      ref1.push_back(Ms(t0));
-      t0 = std::chrono::steady_clock::now();
-      const mimu::calib::WorldAlignment wa =
-          mimu::calib::AlignWorldFromImu(imu, q_mocap_imu, p.world);
-      world.push_back(Ms(t0));
-      al.q_earth_mocap = wa.q_earth_mocap;
-      t0 = std::chrono::steady_clock::now();
-      const Trajectory ref = mimu::calib::ReferenceOnImuTimestamps(q, al, imu.t, p.max_gap_s);
-      ref2.push_back(Ms(t0));
       if (i == 0) {
         std::printf("  %-36s first run: τ error %+.3f ms, frames %d, Ceres iterations %d\n",
                     c.label, 1e3 * (r.r.alignment.time_offset_s - sim.true_alignment.time_offset_s),
@@ -486,12 +463,10 @@ void RunTiming() {
     const double med = MedianOf(total);
     std::printf(
         "  %-36s AlignMocap wall median %.0f ms (min %.0f, max %.0f; CPU %.0f ms) -> %s the %.0f "
-        "s target; stages (wall, median ms): orientation %.0f, body %.0f, reference %.0f, world "
-        "%.0f, reference %.0f\n",
+        "s target\n",
         c.label, med, *std::min_element(total.begin(), total.end()),
         *std::max_element(total.begin(), total.end()), MedianOf(cpu),
-        med < 1e3 * kTimingTargetS ? "under" : "OVER", kTimingTargetS, MedianOf(orient),
-        MedianOf(body), MedianOf(ref1), MedianOf(world), MedianOf(ref2));
+        med < 1e3 * kTimingTargetS ? "under" : "OVER", kTimingTargetS);
   }
 }
 

@@ -114,7 +114,8 @@ TEST(TimeOffsetTest, NoEstimateWithoutRotationOrOutsideTheRange) {
   narrow.max_offset_s = 0.1;
   narrow.min_correlation = 0.9;
   const TimeOffsetEstimate e2 = EstimateTimeOffset(far.imu, far.ref, VecX(), narrow);
-  if (e2.estimated) EXPECT_GT(std::abs(e2.offset_s - 0.4), 0.2);
+  EXPECT_FALSE(e2.estimated) << e2.offset_s;
+  EXPECT_NE(e2.why.find("do not match"), std::string::npos) << e2.why;
 }
 
 TEST(TimeOffsetTest, MaskLimitsTheSamples) {
