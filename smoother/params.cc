@@ -9,6 +9,12 @@ const io::Choices<MagMode>& MagModeChoices() {
   return kModes;
 }
 
+const io::Choices<ReferenceSource>& ReferenceSourceChoices() {
+  static const io::Choices<ReferenceSource> kSources = {{"window", ReferenceSource::kWindow},
+                                                        {"auto", ReferenceSource::kAuto}};
+  return kSources;
+}
+
 const io::Choices<HardIronPolicy>& HardIronPolicyChoices() {
   static const io::Choices<HardIronPolicy> kPolicies = {
       {"off", HardIronPolicy::kOff},

@@ -103,18 +103,32 @@ struct MagLatencyParams {
   }
 };
 
+/// Where the reference field comes from.
+enum class ReferenceSource {
+  /// "window": the first window_s seconds, assumed clean as in the paper's protocol (Sec. 3).
+  kWindow,
+  /// "auto": the first window_s seconds, unless the field they read is seen from fewer than
+  /// half as many orientations as the log's dominant field (smoother/disturbance.h
+  /// DominantFieldCluster) and never again after the log leaves it for window_s: then the
+  /// dominant field. The earth's field looks the same from every orientation and comes back;
+  /// the field beside a magnet the log started next to does neither.
+  kAuto,
+};
+const io::Choices<ReferenceSource>& ReferenceSourceChoices();
+
 /// The reference field (magnitude, dip, heading) that disturbance detection compares against.
 struct ReferenceFieldParams {
-  /// The reference is what the magnetometer reads during the first window_s seconds, assumed
-  /// clean as in the paper's protocol (Sec. 3), s (default 10).
+  ReferenceSource source = ReferenceSource::kAuto;
+  /// The start window, s (default 10).
   double window_s = 10.0;
-  /// The field magnitude, magnetometer units (default null: the window's median).
+  /// The field magnitude, magnetometer units (default null: the reference knots' median).
   std::optional<double> field_magnitude;
-  /// The dip, deg, in (-90, 90) (default null: the window's median).
+  /// The dip, deg, in (-90, 90) (default null: the reference knots' median).
   std::optional<double> dip_deg;
 
   template <class V>
   void Visit(V& v) {
+    v.OneOf("source", ReferenceSourceChoices(), &source);
     v("window_s", &window_s, io::AtLeast(0.0));
     v("field_magnitude", &field_magnitude, io::Positive());
     v("dip_deg", &dip_deg, io::Open(-90.0, 90.0));

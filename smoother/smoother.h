@@ -53,7 +53,13 @@ struct SmootherSummary {
   double mag_direction_coverage = 0.0;  ///< calib::DirectionCoverage of clean moving knots
   Vec3 acc_bias = Vec3::Zero();
   Mat3 gyr_scale = Mat3::Zero();  ///< estimated S (zero unless gyroscope.scale_prior_sigma is set)
-  double mag_delay_s = 0.0;       ///< magnetometer latency compensated, s
+  /// The reference field came from the start window (else from the dominant field:
+  /// magnetometer.reference.source "auto" found the start disturbed).
+  bool reference_from_start = true;
+  /// Orientations (10° bins) that see the start window's field and the dominant field.
+  int reference_start_directions = 0;
+  int reference_dominant_directions = 0;
+  double mag_delay_s = 0.0;          ///< magnetometer latency compensated, s
   bool mag_delay_estimated = false;  ///< the latency was estimated from this log
   double mag_rejected_fraction = 0.0;
   double acc_disturbed_fraction = 0.0;
@@ -85,6 +91,9 @@ struct SmootherSummary {
     v("mag_rejected_fraction", &mag_rejected_fraction);
     v("acc_disturbed_fraction", &acc_disturbed_fraction);
     v("rest_fraction", &rest_fraction);
+    v("reference_from_start", &reference_from_start);
+    v("reference_start_directions", &reference_start_directions);
+    v("reference_dominant_directions", &reference_dominant_directions);
     v("mag_delay_s", &mag_delay_s);
     v("mag_delay_estimated", &mag_delay_estimated);
     v("ceres_brief_report", &brief_report);

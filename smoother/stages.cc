@@ -87,6 +87,51 @@ double MedianAt(const std::vector<double>& values, const std::vector<int>& idx) 
   return Median(w);
 }
 
+/// The reference knots without a clean-start assumption (ReferenceSource::kAuto): the start
+/// window's knots, kept unless the field they read is seen from fewer than half as many
+/// orientations as the log's dominant field (DominantFieldCluster, on the slow knots that the
+/// heading test also uses, within half the detector's magnitude and dip thresholds) and the
+/// log never returns to it after leaving it for window_s; then the dominant field's knots, and
+/// F_ref, dip_ref re-read there.
+void ChooseReferenceKnots(const KnotField& kf, Context* c) {
+  const DisturbanceParams& d = c->p.magnetometer.disturbance;
+  const double norm_tol = 0.5 * d.norm_threshold_rel,
+               dip_tol = 0.5 * d.dip_threshold_deg * kDegToRad;
+  std::vector<Vec3> dirs(c->ni);
+  for (int i = 0; i < c->ni; ++i) dirs[i] = c->st.KnotMag(c->iv[i], i).normalized();
+  const std::vector<int> dominant =
+      DominantFieldCluster(kf.norm, kf.dip, dirs, c->heading_checked, norm_tol, dip_tol);
+  std::vector<int> like_start;
+  for (int i = 0; i < c->ni; ++i) {
+    if (c->heading_checked[i] && std::abs(kf.norm[i] / c->F_ref - 1.0) <= norm_tol &&
+        std::abs(kf.dip[i] - c->dip_ref) <= dip_tol) {
+      like_start.push_back(i);
+    }
+  }
+  c->reference_start_directions = DistinctDirections(dirs, like_start);
+  c->reference_dominant_directions = DistinctDirections(dirs, dominant);
+  if (2 * c->reference_start_directions >= c->reference_dominant_directions) return;
+  // A field that the log comes back to after a window_s absence is the earth's one left for a
+  // while (the paper's test E: the sensor carried into a disturbed region, rotated there and
+  // carried back), not a magnet the log started beside.
+  for (size_t j = 1; j < like_start.size(); ++j) {
+    if (c->knot_t[like_start[j]] - c->knot_t[like_start[j - 1]] >=
+        c->p.magnetometer.reference.window_s) {
+      return;
+    }
+  }
+  c->reference_from_start = false;
+  c->ref_idx = dominant;
+  c->F_ref = MedianAt(kf.norm, c->ref_idx);
+  c->dip_ref = MedianAt(kf.dip, c->ref_idx);
+  if (c->p.solver.verbose) {
+    LOG(INFO) << "reference field: the start window's is seen from "
+              << c->reference_start_directions << " orientations, the dominant field from "
+              << c->reference_dominant_directions << ": F_ref " << c->F_ref << " dip "
+              << c->dip_ref * kRadToDeg << " deg from " << dominant.size() << " knots";
+  }
+}
+
 }  // namespace
 
 int Context::SegmentOf(int s) const {
@@ -227,6 +272,10 @@ void InitMagnetometer(Context* c) {
   const KnotField kf = ComputeKnotField(c->iv, c->st);
   if (!m.reference.field_magnitude) c->F_ref = MedianAt(kf.norm, c->ref_idx);
   if (!m.reference.dip_deg) c->dip_ref = MedianAt(kf.dip, c->ref_idx);
+  if (m.reference.source == ReferenceSource::kAuto && !m.reference.field_magnitude &&
+      !m.reference.dip_deg && c->F_ref > 0.0) {
+    ChooseReferenceKnots(kf, c);
+  }
   if (!(c->F_ref > 0.0) || !std::isfinite(c->F_ref)) {
     std::ostringstream msg;
     msg << "smoother input: the magnetometer reads zero during the reference window (the first "
@@ -339,6 +388,9 @@ SmootherResult MakeResult(Context* cp) {
   summary.mag_rejected_fraction = c.use_mag ? mag_dist.mean() : 0.0;
   summary.rest_fraction = rest_col.mean();
   summary.brief_report = c.last.BriefReport();
+  summary.reference_from_start = c.reference_from_start;
+  summary.reference_start_directions = c.reference_start_directions;
+  summary.reference_dominant_directions = c.reference_dominant_directions;
   summary.mag_delay_s = c.delay.delay_s;
   summary.mag_delay_estimated = c.delay.estimated;
   if (!summary.usable) {

@@ -69,7 +69,12 @@ struct Context {
 
   // InitMagnetometer, DetectDisturbances
   double F_ref = 0.0, dip_ref = 0.0;  ///< reference magnitude (mag units) and dip (rad)
-  std::vector<int> ref_idx;           ///< knot intervals in the reference window
+  std::vector<int> ref_idx;           ///< knot intervals that read the reference field
+  /// The reference is the start window's (else the dominant field's, ReferenceSource::kAuto).
+  bool reference_from_start = true;
+  /// Distinct orientations (10° bins of the sensor-frame field) that see the start window's
+  /// field and the dominant field (0 unless ReferenceSource::kAuto ran).
+  int reference_start_directions = 0, reference_dominant_directions = 0;
   std::vector<bool> heading_checked;  ///< knots whose heading is tested (ni)
   std::vector<bool> mag_bad;          ///< disturbed knots (ni)
   std::vector<double> mag_score;      ///< detector score per knot (1 = at threshold)
@@ -105,8 +110,9 @@ void Initialise(Context* c);
 std::vector<bool> DetectRest(const ImuLog& log, const RestParams& p);
 /// Sets iv at the current bias estimate.
 void PreintegrateAll(Context* c);
-/// Sets F_ref, dip_ref, ref_idx, heading_checked, mag_bad, mag_score, st.field, hard_iron_on,
-/// soft_iron_on, mag_coverage, mag_sigma. Throws mimu::Error when the magnetometer reads zero.
+/// Sets F_ref, dip_ref, ref_idx, reference_*, heading_checked, mag_bad, mag_score, st.field,
+/// hard_iron_on, soft_iron_on, mag_coverage, mag_sigma. Throws mimu::Error when the magnetometer
+/// reads zero.
 void InitMagnetometer(Context* c);
 /// Coverage (calib::DirectionCoverage) of the sensor-frame field directions of the knots that
 /// are clean and not at rest; *count (if given) is how many.

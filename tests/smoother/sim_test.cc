@@ -417,6 +417,36 @@ TEST(SmootherSimTest, MagnetAttachedForAWhileIsASegmentNotAnUncalibratedSensor) 
   EXPECT_LT(eval::ScoreOrientation(full.trajectory, s.truth).all.yaw_deg, 0.5);
 }
 
+TEST(SmootherSimTest, ALogThatStartsNextToAMagnetStillRatesGood) {
+  // Scenario A, calibrated, with a magnet fixed in the world beside the sensor for the first
+  // 20 s (an earth-frame field of 0.3 F added there, seen through the true orientation): the
+  // start window reads the magnet's field. Issue 15, Done when: it still rates Good (Table 5,
+  // RMSE ≤ 2° in roll, pitch and yaw), since the reference comes from the field seen from the
+  // most orientations (magnetometer.reference.source "auto").
+  OffsetCase c = CalibratedA(1);
+  const Vec3 d_E = Vec3(0.25, -0.15, 0.1) * c.F;
+  for (int k = 0; k < c.log.size() && c.log.t[k] < 20.0; ++k) {
+    c.log.mag.row(k) += (c.sim.truth.q(k).conjugate() * d_E).transpose();
+  }
+  const SmootherResult r = Smooth(c.log);
+  EXPECT_FALSE(r.summary.reference_from_start);
+  EXPECT_GT(r.summary.reference_dominant_directions, 2 * r.summary.reference_start_directions);
+  EXPECT_NEAR(r.summary.field_magnitude, c.F, 0.02 * c.F);
+  const eval::RmseSet e = eval::ScoreOrientation(r.trajectory, c.sim.truth).all;
+  EXPECT_LT(std::max({e.roll_deg, e.pitch_deg, e.yaw_deg}), kGoodDeg);
+  // With the start window as the reference (the paper's protocol), for comparison.
+  SmootherParams window;
+  window.magnetometer.reference.source = ReferenceSource::kWindow;
+  const SmootherResult w = Smooth(c.log, window);
+  const eval::RmseSet ew = eval::ScoreOrientation(w.trajectory, c.sim.truth).all;
+  EXPECT_GT(ew.yaw_deg, kGoodDeg);  // the premise: the magnet misleads a start-window reference
+  std::printf(
+      "start next to a magnet: auto yaw %.3f deg (reference from %d vs %d orientations), "
+      "window yaw %.3f deg\n",
+      e.yaw_deg, r.summary.reference_dominant_directions, r.summary.reference_start_directions,
+      ew.yaw_deg);
+}
+
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
   // An uncalibrated offset of 0.44 F throughout plus a magnet for 15 of 80 s: the sphere fit
   // keeps about 83 % of the readings, too few for the automatic switch, but its centre is the
