@@ -27,6 +27,10 @@ void Run(const SmoothOptions& o) {
                        : io::ParamsFromJson<smoother::SmootherParams>(
                              io::ReadJsonFile(o.params), o.params + ": smoother params");
   if (!o.covariance.empty()) params.compute_covariance = true;
+  // A calibration given fixes the magnetometer's: no self-calibration on top of it.
+  if (!o.calibration.empty()) {
+    params.magnetometer.self_calibration.mode = smoother::SelfCalibrationMode::kOff;
+  }
   const smoother::SmootherResult r = smoother::Smooth(log, params);
   // Every output is checked before the first is written, so a failure leaves none behind.
   // (Smooth() itself throws when Ceres finds no usable solution.)
@@ -62,6 +66,17 @@ void Run(const SmoothOptions& o) {
             << 100.0 * r.summary.mag_rejected_fraction << " %; magnetometer latency "
             << (r.summary.mag_delay_estimated ? "estimated " : "") << 1e3 * r.summary.mag_delay_s
             << " ms\n";
+  const smoother::SelfCalibrationReport& sc = r.summary.self_calibration;
+  if (sc.decision == "applied") {
+    const Vec3& b = sc.hard_iron;
+    std::cout << "magnetometer self-calibration: the log looked uncalibrated (held-out magnitude "
+              << "spread " << 100.0 * sc.spread_before << " % -> " << 100.0 * sc.spread_after
+              << " %); applied the '" << sc.fit_type << "' fit, hard iron [" << b.x() << ", "
+              << b.y() << ", " << b.z() << "]\n";
+  } else if (sc.decision == "refused") {
+    std::cout << "magnetometer self-calibration: the log looked uncalibrated, but " << sc.reason
+              << "; readings used as given\n";
+  }
   if (r.summary.hard_iron_estimated) {
     const Vec3& b = r.summary.hard_iron;
     std::cout << "joint hard iron [" << b.x() << ", " << b.y() << ", " << b.z()

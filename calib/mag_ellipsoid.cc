@@ -339,6 +339,27 @@ StillSamples SelectStill(const ImuLog& raw, const MagFitParams& p) {
   return still;
 }
 
+/// Every sample with a finite reading and a finite known up direction (the tilt from a
+/// smoother's solve, say), strided to max_samples: the dip residuals then need no still samples.
+StillSamples SelectWithUp(const ImuLog& raw, const std::vector<Vec3>& up, const MagFitParams& p) {
+  if (static_cast<int>(up.size()) != raw.size()) {
+    throw Error("magnetometer fit: " + std::to_string(up.size()) + " up directions for " +
+                std::to_string(raw.size()) + " samples");
+  }
+  std::vector<int> known;
+  for (int i = 0; i < raw.size(); ++i) {
+    if (raw.mag.row(i).allFinite() && up[i].allFinite() && up[i].norm() > 0.0) known.push_back(i);
+  }
+  StillSamples out;
+  const int stride =
+      std::max<int>(1, (static_cast<int>(known.size()) + p.max_samples - 1) / p.max_samples);
+  for (size_t k = 0; k < known.size(); k += stride) {
+    out.up.push_back(up[known[k]].normalized());
+    out.mag.push_back(raw.mag.row(known[k]));
+  }
+  return out;
+}
+
 [[noreturn]] void RefuseCoverage(MagFitType type, double coverage, const MagFitParams& p) {
   Refuse(type, "direction coverage " + Fixed(coverage, 3) + " is below the " +
                    Fixed(MinCoverage(type, p), 3) +
@@ -589,10 +610,11 @@ void CheckFinishedFit(MagFitType type, const MagFitParams& p, MagFit* fit) {
 
 /// One fit type (never kAuto): readings → still samples → coverage → algebraic start → Ceres
 /// refinement → diagnostics → final checks.
-MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
+MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p,
+                  const std::vector<Vec3>* up) {
   MagFit fit;
   const std::vector<Vec3> pts = SelectReadings(raw, type, p, &fit);
-  const StillSamples still = SelectStill(raw, p);
+  const StillSamples still = up != nullptr ? SelectWithUp(raw, *up, p) : SelectStill(raw, p);
   fit.gravity_coverage = DirectionCoverage(still.up);
   // Coverage of the raw readings about the sphere's centre, for the choice of "auto".
   SphereFitParams sp;
@@ -623,9 +645,26 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
 
 }  // namespace
 
+namespace {
+MagFit FitMagnetometerImpl(const ImuLog& raw, MagFitType type, const MagFitParams& p,
+                           const std::vector<Vec3>* up);
+}  // namespace
+
 MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
+  return FitMagnetometerImpl(raw, type, p, nullptr);
+}
+
+MagFit FitMagnetometerWithUp(const ImuLog& raw, const std::vector<Vec3>& up, MagFitType type,
+                             const MagFitParams& p) {
+  return FitMagnetometerImpl(raw, type, p, &up);
+}
+
+namespace {
+
+MagFit FitMagnetometerImpl(const ImuLog& raw, MagFitType type, const MagFitParams& p,
+                           const std::vector<Vec3>* up) {
   io::CheckParams(p, "magnetometer fit params");
-  if (type != MagFitType::kAuto) return FitOneType(raw, type, p);
+  if (type != MagFitType::kAuto) return FitOneType(raw, type, p, up);
   if (!raw.has_mag()) {
     throw Error("magnetometer fit 'auto' refused: the log has no magnetometer (pass --no-mag)");
   }
@@ -634,7 +673,7 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
   for (MagFitType t :
        {MagFitType::kFull, MagFitType::kSymmetric, MagFitType::kDiagonal, MagFitType::kIdentity}) {
     try {
-      MagFit fit = FitOneType(raw, t, p);
+      MagFit fit = FitOneType(raw, t, p, up);
       if (!first_refusal.empty()) {
         fit.warnings.push_back("auto fell back to '" + std::string(MagFitTypeName(t)) +
                                "': " + first_refusal);
@@ -651,5 +690,7 @@ MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p
   }
   return {};  // not reached
 }
+
+}  // namespace
 
 }  // namespace mimu::calib

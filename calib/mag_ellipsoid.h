@@ -161,6 +161,14 @@ struct MagFit {
 /// symmetric is noted in the warnings), refusing only when not even identity is determined.
 MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& params = {});
 
+/// The same with the up direction known at every sample (sensor frame; non-finite where
+/// unknown), e.g. the tilt of a smoother's solve: the dip residuals of "full" then use every
+/// sample with a known up direction instead of the accelerometer's still or slow samples, so
+/// a log without holds in several tilts can still determine R_imu_mag and the dip. Throws
+/// mimu::Error when `up` does not have one entry per sample, otherwise as FitMagnetometer.
+MagFit FitMagnetometerWithUp(const ImuLog& raw, const std::vector<Vec3>& up, MagFitType type,
+                             const MagFitParams& params = {});
+
 /// The Li & Griffiths (2004) ellipsoid-specific algebraic fit alone: b, A (symmetric, trace 3)
 /// and F of (m − b)ᵀ AᵀA (m − b) = F². false when fewer than 10 points or the solution is not
 /// an ellipsoid (cannot happen for exact data on one).

@@ -8,6 +8,7 @@ add_library(mimu_smoother
   params.cc
   preintegration.cc
   problem.cc
+  self_calibration.cc
   smoother.cc
   stages.cc
 )

@@ -10,7 +10,7 @@
 //   knot_rate_hz, bias_segment_s, init_filter, compute_covariance,
 //   noise.{...}, gyroscope.{...}, velocity.{...}, accelerometer.{...},
 //   magnetometer.{mode, noise_rel, cauchy, delay.{...}, reference.{...}, disturbance.{...},
-//                 hard_iron.{...}, soft_iron.{...}, segments.{...}},
+//                 self_calibration.{...}, hard_iron.{...}, soft_iron.{...}, segments.{...}},
 //   rest.{enabled, detection.{...}, margin_s, sigma}, solver.{...}
 #ifndef MIMU_SMOOTHER_PARAMS_H_
 #define MIMU_SMOOTHER_PARAMS_H_
@@ -24,6 +24,7 @@
 #include "smoother/disturbance.h"
 #include "smoother/mag_delay.h"
 #include "smoother/preintegration.h"
+#include "smoother/self_calibration.h"
 
 namespace mimu::smoother {
 
@@ -225,6 +226,7 @@ struct MagnetometerParams {
   MagLatencyParams delay;
   ReferenceFieldParams reference;
   DisturbanceParams disturbance;
+  SelfCalibrationParams self_calibration;
   HardIronParams hard_iron;
   SoftIronParams soft_iron;
   SegmentHardIronParams segments;
@@ -242,6 +244,7 @@ struct MagnetometerParams {
     v.Section("delay", &delay);
     v.Section("reference", &reference);
     v.Section("disturbance", &disturbance);
+    v.Section("self_calibration", &self_calibration);
     v.Section("hard_iron", &hard_iron);
     v.Section("soft_iron", &soft_iron);
     v.Section("segments", &segments);

@@ -2,8 +2,10 @@
 #include "smoother/smoother.h"
 
 #include <chrono>
+#include <optional>
 #include <string>
 
+#include "calib/mag_ellipsoid.h"
 #include "core/error.h"
 #include "smoother/stages.h"
 
@@ -12,14 +14,10 @@ namespace mimu::smoother {
 /// Fewer samples than this cannot make two knots and a solve.
 constexpr int kMinSamples = 10;
 
-SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
-  const auto t_start = std::chrono::steady_clock::now();
-  p.Validate("Smooth()");
-  log_in.Validate("smoother input");
-  if (log_in.size() < kMinSamples) {
-    throw Error("smoother input: needs at least " + std::to_string(kMinSamples) + " samples, got " +
-                std::to_string(log_in.size()));
-  }
+namespace {
+
+/// The stages of stages.h in order, on a log whose magnetometer is used as given.
+SmootherResult SmoothAsGiven(const ImuLog& log_in, const SmootherParams& p) {
   internal::Context c(p);
   internal::PrepareMagnetometer(log_in, &c);
   internal::Discretise(&c);
@@ -37,7 +35,76 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
     if (!c.last.IsSolutionUsable()) break;
     if (it + 1 < p.solver.outer_iterations) internal::DetectDisturbances(it, &c);
   }
-  SmootherResult result = internal::MakeResult(&c);
+  return internal::MakeResult(&c);
+}
+
+/// The magnetometer self-calibration (smoother/self_calibration.h): fills `report` and, when
+/// the log looks uncalibrated and the fit is not refused, returns the corrected log.
+std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
+                                    SelfCalibrationReport* report) {
+  const MagnetometerParams& m = p.magnetometer;
+  if (m.self_calibration.mode == SelfCalibrationMode::kOff || m.mode == MagMode::kOff ||
+      !log.has_mag()) {
+    return std::nullopt;
+  }
+  if (!LooksUncalibrated(log, m.self_calibration, report)) {
+    report->decision = "not needed";
+    return std::nullopt;
+  }
+  // The tilt at every sample from a 6-axis pass: the heading-only magnetometer of the final
+  // solve does not move roll and pitch, so its tilt is this one too.
+  SmootherParams six = p;
+  six.magnetometer.mode = MagMode::kOff;
+  six.compute_covariance = false;
+  const Trajectory tilt = SmoothAsGiven(log, six).trajectory;
+  std::vector<Vec3> up(log.size());
+  for (int k = 0; k < log.size(); ++k) up[k] = tilt.q(k).conjugate() * Vec3::UnitZ();
+  calib::MagFit fit;
+  try {
+    fit = calib::FitMagnetometerWithUp(log, up, calib::MagFitType::kAuto, m.self_calibration.fit);
+  } catch (const Error& e) {
+    report->decision = "refused";
+    report->reason = e.what();
+    return std::nullopt;
+  }
+  report->decision = "applied";
+  report->reason =
+      "an ellipsoid fitted on half of the log explains the other half's magnitude "
+      "spread";
+  report->fit_type = calib::MagFitTypeName(fit.type);
+  report->hard_iron = fit.hard_iron;
+  report->soft_iron = fit.soft_iron;
+  report->q_imu_mag = fit.q_imu_mag;
+  report->field_magnitude = fit.field_magnitude;
+  report->dip_deg = fit.dip_deg;
+  report->coverage = fit.coverage;
+  report->norm_spread_after = fit.norm_spread_after;
+  report->hard_iron_std = fit.hard_iron_std;
+  report->rotation_std_deg = fit.rotation_std_deg;
+  for (const std::string& w : fit.warnings) {
+    report->warnings += (report->warnings.empty() ? "" : "; ") + w;
+  }
+  Calibration cal;
+  cal.mag_hard_iron = fit.hard_iron;
+  cal.mag_soft_iron = fit.soft_iron;
+  cal.q_imu_mag = fit.q_imu_mag;
+  return cal.Apply(log);
+}
+
+}  // namespace
+
+SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
+  const auto t_start = std::chrono::steady_clock::now();
+  p.Validate("Smooth()");
+  log_in.Validate("smoother input");
+  if (log_in.size() < kMinSamples) {
+    throw Error("smoother input: needs at least " + std::to_string(kMinSamples) + " samples, got " +
+                std::to_string(log_in.size()));
+  }
+  SelfCalibrationReport report;
+  const std::optional<ImuLog> corrected = SelfCalibrate(log_in, p, &report);
+  SmootherResult result = SmoothAsGiven(corrected ? *corrected : log_in, p);
+  result.summary.self_calibration = std::move(report);
   result.summary.total_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return result;

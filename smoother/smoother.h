@@ -24,6 +24,7 @@
 
 #include "core/types.h"
 #include "smoother/params.h"
+#include "smoother/self_calibration.h"
 
 namespace mimu::smoother {
 
@@ -65,6 +66,9 @@ struct SmootherSummary {
   double acc_disturbed_fraction = 0.0;
   double rest_fraction = 0.0;
   std::string brief_report;  ///< Ceres BriefReport of the last solve
+  /// Whether the magnetometer was calibrated from the log first, and the evidence
+  /// (smoother/self_calibration.h).
+  SelfCalibrationReport self_calibration;
 
   /// The summary JSON's keys (data/README.md), written with io::WriteParams.
   template <class V>
@@ -97,6 +101,7 @@ struct SmootherSummary {
     v("mag_delay_s", &mag_delay_s);
     v("mag_delay_estimated", &mag_delay_estimated);
     v("ceres_brief_report", &brief_report);
+    v.Section("self_calibration", &self_calibration);
   }
 };
 

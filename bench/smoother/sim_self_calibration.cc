@@ -42,9 +42,14 @@ int main(int argc, char** argv) {
         const smoother::SmootherResult cal = smoother::Smooth(eval::CalibratedLog(sim), params);
         const eval::PaperTestResult r = eval::ScorePaperTest(sim, raw.trajectory);
         const eval::PaperTestResult c = eval::ScorePaperTest(sim, cal.trajectory);
-        std::printf("%-5s %4d  %-26s %10.3f %10.3f %+8.3f  %s / %s\n", test.c_str(), seed,
-                    eval::HeadlineDescription(r.headline).c_str(), r.headline_deg, c.headline_deg,
-                    r.headline_deg - c.headline_deg, eval::RatingName(r.rating), "-");
+        std::printf(
+            "%-5s %4d  %-26s %10.3f %10.3f %+8.3f  %s / %s (held-out spread %.4f -> %.4f)\n",
+            test.c_str(), seed, eval::HeadlineDescription(r.headline).c_str(), r.headline_deg,
+            c.headline_deg, r.headline_deg - c.headline_deg, eval::RatingName(r.rating),
+            (raw.summary.self_calibration.decision + " " + raw.summary.self_calibration.fit_type +
+             " " + raw.summary.self_calibration.reason.substr(0, 90))
+                .c_str(),
+            raw.summary.self_calibration.spread_before, raw.summary.self_calibration.spread_after);
       }
     }
   } catch (const Error& e) {

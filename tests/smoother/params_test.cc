@@ -40,6 +40,7 @@ io::Json AllChanged() {
                                     {"magnetometer.hard_iron.policy", "auto_coverage"},
                                     {"magnetometer.delay.fixed_s", -0.0123},
                                     {"magnetometer.reference.source", "window"},
+                                    {"magnetometer.self_calibration.mode", "off"},
                                     {"magnetometer.reference.field_magnitude", 48.1},
                                     {"magnetometer.reference.dip_deg", 61.2},
                                     {"gyroscope.scale_prior_sigma", 0.003},
@@ -63,6 +64,7 @@ TEST(SmootherParamsTest, KeysReachTheirMembers) {
   EXPECT_EQ(p.magnetometer.delay.fixed_s, -0.0123);
   EXPECT_EQ(p.magnetometer.reference.dip_deg, 61.2);
   EXPECT_EQ(p.magnetometer.reference.source, ReferenceSource::kWindow);
+  EXPECT_EQ(p.magnetometer.self_calibration.mode, SelfCalibrationMode::kOff);
   EXPECT_EQ(p.init_filter, filters::FilterMethod::kEkf);
   // A stage's own struct is the leaf: the rest detector's parameters are read into it.
   const SmootherParams d;

@@ -351,13 +351,16 @@ TEST_P(SmootherSimHardIronTest, JointHardIronRecoversAnUncalibratedOffset) {
   const double F = c.F;
   const Vec3 b = c.b;
   log.mag.rowwise() += b.transpose();
-  SmootherParams forced;
+  // The joint hard iron alone: the self-calibration that would remove the offset first is off.
+  SmootherParams off_params;
+  off_params.magnetometer.self_calibration.mode = SelfCalibrationMode::kOff;
+  SmootherParams forced = off_params;
   forced.magnetometer.hard_iron.policy = HardIronPolicy::kEstimate;
-  SmootherParams automatic;
+  SmootherParams automatic = off_params;
   automatic.magnetometer.hard_iron.policy = HardIronPolicy::kAutoSphere;
   const SmootherResult on = Smooth(log, forced);
-  const SmootherResult aut = Smooth(log, automatic);         // switched on by itself
-  const SmootherResult off = Smooth(log, SmootherParams());  // default: off
+  const SmootherResult aut = Smooth(log, automatic);   // switched on by itself
+  const SmootherResult off = Smooth(log, off_params);  // default hard-iron policy: off
   const double yaw_on = eval::ScoreOrientation(on.trajectory, s.truth).all.yaw_deg;
   const double yaw_auto = eval::ScoreOrientation(aut.trajectory, s.truth).all.yaw_deg;
   const double yaw_off = eval::ScoreOrientation(off.trajectory, s.truth).all.yaw_deg;
@@ -373,6 +376,11 @@ TEST_P(SmootherSimHardIronTest, JointHardIronRecoversAnUncalibratedOffset) {
   EXPECT_LT((aut.summary.hard_iron - b).norm(), 0.01 * F);
   EXPECT_LT(yaw_auto, 0.5);
   EXPECT_FALSE(off.summary.hard_iron_estimated);
+  // With the defaults the self-calibration finds and removes the offset before the smoothing.
+  const SmootherResult def = Smooth(log);
+  EXPECT_EQ(def.summary.self_calibration.decision, "applied");
+  EXPECT_LT((def.summary.self_calibration.hard_iron - b).norm(), 0.01 * F);
+  EXPECT_LT(eval::ScoreOrientation(def.trajectory, s.truth).all.yaw_deg, 0.5);
 }
 
 TEST(SmootherSimTest, MagnetAttachedForAWhileIsASegmentNotAnUncalibratedSensor) {
@@ -445,6 +453,54 @@ TEST(SmootherSimTest, ALogThatStartsNextToAMagnetStillRatesGood) {
       "window yaw %.3f deg\n",
       e.yaw_deg, r.summary.reference_dominant_directions, r.summary.reference_start_directions,
       ew.yaw_deg);
+}
+
+TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlone) {
+  // Scenario A as the simulated sensor reads it (hard iron ≈ 10 % F per axis, soft iron 5 %,
+  // magnetometer rotated 1.5° per axis against the IMU; sim/sensors.h), smoothed with the
+  // defaults: the held-out test must find it uncalibrated and the full fit (with the tilt from
+  // the 6-axis pass) must come close to the simulator's calibration and improve on the readings
+  // as given. Measured when written (seed 1): hard iron within 0.09 µT, R_imu_mag within
+  // 0.29°, max roll/pitch/yaw RMSE 0.46° against 0.70° as given (0.08° with the true
+  // calibration).
+  const sim::SimOutput s = sim::RunScenario("A", 1);
+  const SmootherResult r = Smooth(s.imu);
+  const SelfCalibrationReport& sc = r.summary.self_calibration;
+  EXPECT_EQ(sc.decision, "applied") << sc.reason;
+  EXPECT_EQ(sc.fit_type, "full");
+  EXPECT_LT(sc.spread_after, 0.5 * sc.spread_before);
+  const Calibration& tru = s.true_calibration;
+  EXPECT_LT((sc.hard_iron - tru.mag_hard_iron).norm(), 0.01 * tru.field_magnitude);
+  ASSERT_TRUE(sc.q_imu_mag.has_value());
+  // The raw accelerometer's bias tilts the 6-axis pass's up direction by up to |b_a| / g, and
+  // the dip residuals pass that tilt into R_imu_mag; 0.1° on top for the fit itself.
+  const double tilt_from_acc_bias_deg = tru.acc_bias.norm() / 9.81 * kRadToDeg;
+  EXPECT_LT(sc.q_imu_mag->angularDistance(tru.q_imu_mag) * kRadToDeg, tilt_from_acc_bias_deg + 0.1);
+  auto worst = [&](const SmootherResult& x) {
+    const eval::RmseSet e = eval::ScoreOrientation(x.trajectory, s.truth).all;
+    return std::max({e.roll_deg, e.pitch_deg, e.yaw_deg});
+  };
+  SmootherParams as_given;
+  as_given.magnetometer.self_calibration.mode = SelfCalibrationMode::kOff;
+  const SmootherResult plain = Smooth(s.imu, as_given);
+  EXPECT_EQ(plain.summary.self_calibration.decision, "off");
+  EXPECT_LT(worst(r), kGoodDeg);
+  EXPECT_LT(worst(r), worst(plain));
+  std::printf(
+      "raw A: self-calibrated %.3f deg, as given %.3f deg, hard iron error %.3f uT, "
+      "rotation error %.3f deg\n",
+      worst(r), worst(plain), (sc.hard_iron - tru.mag_hard_iron).norm(),
+      sc.q_imu_mag->angularDistance(tru.q_imu_mag) * kRadToDeg);
+  // The calibrated log: not needed, and the smoothing is the one without the test.
+  const ImuLog calibrated = tru.Apply(s.imu);
+  const SmootherResult c = Smooth(calibrated);
+  EXPECT_EQ(c.summary.self_calibration.decision, "not needed");
+  const SmootherResult c_off = Smooth(calibrated, as_given);
+  double max_diff = 0.0;
+  for (int k = 0; k < calibrated.size(); ++k) {
+    max_diff = std::max(max_diff, c.trajectory.q(k).angularDistance(c_off.trajectory.q(k)));
+  }
+  EXPECT_EQ(max_diff, 0.0);
 }
 
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {

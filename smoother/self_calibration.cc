@@ -1,0 +1,88 @@
+// The held-out test of smoother/self_calibration.h. The calibration itself runs in Smooth()
+// (smoother.cc), which owns the smoothing passes.
+#include "smoother/self_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/signal.h"
+
+namespace mimu::smoother {
+
+const io::Choices<SelfCalibrationMode>& SelfCalibrationModeChoices() {
+  static const io::Choices<SelfCalibrationMode> kModes = {{"off", SelfCalibrationMode::kOff},
+                                                          {"auto", SelfCalibrationMode::kAuto}};
+  return kModes;
+}
+
+namespace {
+
+/// At most this many readings per fold enter the algebraic fit (evenly strided).
+constexpr size_t kMaxFoldPoints = 5000;
+
+std::vector<Vec3> Strided(const std::vector<Vec3>& x, size_t max_points) {
+  if (x.size() <= max_points) return x;
+  std::vector<Vec3> out;
+  const double step = static_cast<double>(x.size()) / max_points;
+  for (size_t i = 0; i < max_points; ++i) out.push_back(x[static_cast<size_t>(i * step)]);
+  return out;
+}
+
+}  // namespace
+
+bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
+                       SelfCalibrationReport* report) {
+  // Readings by block; even blocks form fold 0, odd ones fold 1.
+  std::vector<std::vector<Vec3>> blocks;
+  for (int k = 0; k < log.size(); ++k) {
+    const Vec3 m = log.mag.row(k).transpose();
+    if (!m.allFinite() || !(m.norm() > 0.0)) continue;
+    const size_t b = static_cast<size_t>(std::floor((log.t[k] - log.t[0]) / p.block_s));
+    if (blocks.size() <= b) blocks.resize(b + 1);
+    blocks[b].push_back(m);
+  }
+  std::vector<Vec3> fold[2];
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    fold[b % 2].insert(fold[b % 2].end(), blocks[b].begin(), blocks[b].end());
+  }
+  if (fold[0].size() < 10 || fold[1].size() < 10) {
+    report->reason = "the log is too short for the held-out test (two blocks of " +
+                     std::to_string(p.block_s) + " s)";
+    return false;
+  }
+  // The spread is taken within each block, about the block's median: a disturbed region that
+  // the log stays in for a while changes the magnitude for a whole block, which no calibration
+  // is asked to explain.
+  std::vector<double> before, after;
+  for (int f = 0; f < 2; ++f) {
+    Vec3 b;
+    Mat3 A;
+    double F = 0.0;
+    if (!calib::FitEllipsoidAlgebraic(Strided(fold[1 - f], kMaxFoldPoints), &b, &A, &F)) {
+      report->reason = "no ellipsoid fits the readings of one fold";
+      return false;
+    }
+    for (size_t k = f; k < blocks.size(); k += 2) {
+      std::vector<double> raw, corrected;
+      for (const Vec3& m : blocks[k]) {
+        raw.push_back(m.norm());
+        corrected.push_back((A * (m - b)).norm());
+      }
+      if (raw.empty()) continue;
+      const double med_raw = Median(raw), med_cor = Median(corrected);
+      for (size_t i = 0; i < raw.size(); ++i) {
+        before.push_back(std::abs(raw[i] / med_raw - 1.0));
+        after.push_back(std::abs(corrected[i] / med_cor - 1.0));
+      }
+    }
+  }
+  report->spread_before = Median(before);
+  report->spread_after = Median(after);
+  if (report->spread_after <= p.max_spread_ratio * report->spread_before) return true;
+  report->reason =
+      "an ellipsoid fitted on half of the log does not explain the other half's "
+      "magnitude spread";
+  return false;
+}
+
+}  // namespace mimu::smoother

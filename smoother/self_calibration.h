@@ -1,0 +1,112 @@
+// Magnetometer self-calibration of the smoother: whether the log it smooths was calibrated, and
+// if not, its calibration from the log itself, with the calibration tool's model and fits
+// (calib/mag_ellipsoid.h: m_cal = R_imu_mag · A · (m_raw − b)).
+//
+// Decision (held-out evidence): the log is cut into blocks of block_s seconds, alternately in
+// two folds; an ellipsoid (Li & Griffiths 2004, calib::FitEllipsoidAlgebraic) fitted on one fold
+// is applied to the other, and the robust spread of the field magnitude there (the median of
+// |F/F_block − 1| about each block's median F_block, so a disturbed region the log stays in
+// for a block does not count) is compared before and after. A calibrated magnetometer's
+// magnitude varies with noise and with the field's own inhomogeneity, which no constant
+// ellipsoid removes; an uncalibrated one's with orientation, which the other fold's ellipsoid
+// predicts. The log counts as uncalibrated when the spread falls to at most max_spread_ratio.
+//
+// Calibration (only then): a 6-axis smoothing pass gives the tilt at every sample (the
+// heading-only magnetometer never moves roll and pitch, so this is the tilt the final solve
+// has too); calib::FitMagnetometerWithUp with the type "auto" then fits hard iron, soft iron,
+// R_imu_mag and the dip (norm and dip residuals, robust loss), falling back to poorer types when
+// the log does not determine the richer ones; the readings are corrected with it before the
+// smoothing proper.
+#ifndef MIMU_SMOOTHER_SELF_CALIBRATION_H_
+#define MIMU_SMOOTHER_SELF_CALIBRATION_H_
+
+#include <optional>
+#include <string>
+
+#include "calib/mag_ellipsoid.h"
+#include "core/params.h"
+#include "core/types.h"
+
+namespace mimu::smoother {
+
+enum class SelfCalibrationMode {
+  kOff,   ///< "off": smooth the readings as given
+  kAuto,  ///< "auto": calibrate when the held-out evidence says the log is uncalibrated
+};
+const io::Choices<SelfCalibrationMode>& SelfCalibrationModeChoices();
+
+struct SelfCalibrationParams {
+  SelfCalibrationMode mode = SelfCalibrationMode::kAuto;
+  /// Block length of the two held-out folds, s (default 10: several orientations per block in
+  /// hand-held motion, and many blocks per log).
+  double block_s = 10.0;
+  /// Uncalibrated when the held-out robust magnitude spread after the other fold's ellipsoid
+  /// is at most this fraction of before (default 0.5: a calibration error explains most of it).
+  double max_spread_ratio = 0.5;
+  /// The calibration tool's fit (`mimu params calibrate` magnetometer.*), with one default
+  /// changed: the symmetric and full types need the diagonal type's coverage (0.08, not 0.12),
+  /// since here the tilt is known at every sample, so the dip residuals constrain A and R_imu_mag
+  /// from every attitude the log passes through, not only from the norm.
+  calib::MagFitParams fit = [] {
+    calib::MagFitParams f;
+    f.min_coverage_symmetric = f.min_coverage_diagonal;
+    return f;
+  }();
+
+  template <class V>
+  void Visit(V& v) {
+    v.OneOf("mode", SelfCalibrationModeChoices(), &mode);
+    v("block_s", &block_s, io::Positive());
+    v("max_spread_ratio", &max_spread_ratio, io::OpenClosed(0.0, 1.0));
+    v.Section("fit", &fit);
+  }
+};
+
+/// The decision and its evidence (the summary JSON's "self_calibration").
+struct SelfCalibrationReport {
+  /// "off" (mode off or no magnetometer), "not needed", "applied", or "refused" (uncalibrated,
+  /// but the fit was refused: the readings are used as given; `reason` says why).
+  std::string decision = "off";
+  std::string reason;
+  double spread_before = 0.0;  ///< held-out robust magnitude spread, readings as given
+  double spread_after = 0.0;   ///< ... after the other fold's ellipsoid
+  std::string fit_type;        ///< calib::MagFitTypeName of the fit applied
+  Vec3 hard_iron = Vec3::Zero();
+  Mat3 soft_iron = Mat3::Identity();
+  std::optional<Quat> q_imu_mag;  ///< R_imu_mag (set when applied)
+  double field_magnitude = 0.0;
+  double dip_deg = 0.0;
+  double coverage = 0.0;           ///< of the calibrated field directions
+  double norm_spread_after = 0.0;  ///< std/mean of the calibrated magnitude (the fit's)
+  Vec3 hard_iron_std = Vec3::Zero();
+  Vec3 rotation_std_deg = Vec3::Zero();
+  std::string warnings;  ///< the fit's warnings, "; "-separated
+
+  template <class V>
+  void Visit(V& v) {
+    v("decision", &decision);
+    v("reason", &reason);
+    v("heldout_spread_before", &spread_before);
+    v("heldout_spread_after", &spread_after);
+    v("fit_type", &fit_type);
+    v("hard_iron", &hard_iron);
+    v("soft_iron", &soft_iron);
+    v("rotation_to_imu_wxyz", &q_imu_mag);
+    v("field_magnitude", &field_magnitude);
+    v("dip_deg", &dip_deg);
+    v("coverage", &coverage);
+    v("norm_spread_after", &norm_spread_after);
+    v("hard_iron_std", &hard_iron_std);
+    v("rotation_std_deg", &rotation_std_deg);
+    v("warnings", &warnings);
+  }
+};
+
+/// The held-out test alone: sets spread_before, spread_after; returns true when the log looks
+/// uncalibrated. False (with `reason`) also when no ellipsoid fits a fold.
+bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
+                       SelfCalibrationReport* report);
+
+}  // namespace mimu::smoother
+
+#endif  // MIMU_SMOOTHER_SELF_CALIBRATION_H_
