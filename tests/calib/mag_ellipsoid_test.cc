@@ -113,6 +113,42 @@ TEST(MagEllipsoidTest, AutoPicksSymmetricWithoutStillSamplesAndRobustLossIgnores
   EXPECT_GT(f.downweighted_fraction, 0.08);
 }
 
+TEST(MagEllipsoidTest, KnownUpDirectionsDetermineTheRotationWithoutStillSamples) {
+  // Random orientations q_i of a sensor in a field of magnitude kF and dip 60°, the gyro fast
+  // everywhere (no still samples): "full" is refused from the accelerometer, but with the up
+  // direction of every sample given (as a smoother's tilt gives it), R_imu_mag and the dip
+  // come out. Raw readings m = D R_imu_magᵀ h_S + b, so the fit must return A = D⁻¹
+  // (normalised) and R_imu_mag.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Mat3 D;
+  D << 1.05, 0.02, -0.01, 0.02, 0.96, 0.03, -0.01, 0.03, 1.0;
+  const Quat q_imu_mag(Eigen::AngleAxisd(3.0 * kDegToRad, Vec3(0.3, -0.5, 0.8).normalized()));
+  const double dip = 60.0 * kDegToRad;
+  const Vec3 h_E(0.0, kF * std::cos(dip), -kF * std::sin(dip));
+  const int n = 3000;
+  ImuLog log = Readings(D, n, 0.0, 5);  // for t and gyro; readings replaced below
+  std::vector<Vec3> up(n);
+  for (int i = 0; i < n; ++i) {
+    const Quat q = Quat(g(rng), g(rng), g(rng), g(rng)).normalized();
+    const Vec3 h_S = q.conjugate() * h_E;
+    up[i] = q.conjugate() * Vec3::UnitZ();
+    log.acc.row(i) = (kGravity * up[i]).transpose();
+    const Vec3 noise = 0.2 * Vec3(g(rng), g(rng), g(rng));
+    log.mag.row(i) = (D * (q_imu_mag.conjugate() * h_S) + kB + noise).transpose();
+  }
+  EXPECT_THROW(FitMagnetometer(log, MagFitType::kFull), Error);
+  const MagFit f = FitMagnetometerWithUp(log, up, MagFitType::kFull);
+  EXPECT_EQ(f.type, MagFitType::kFull);
+  EXPECT_LT((f.hard_iron - kB).norm(), 0.05);
+  EXPECT_LT((f.soft_iron - NormalisedA(D)).norm(), 2e-3);
+  EXPECT_LT(f.q_imu_mag.angularDistance(q_imu_mag) * kRadToDeg, 0.05);
+  EXPECT_NEAR(f.dip_deg, 60.0, 0.05);
+  // One up direction per sample, or an error.
+  up.pop_back();
+  EXPECT_THROW(FitMagnetometerWithUp(log, up, MagFitType::kFull), Error);
+}
+
 TEST(MagEllipsoidTest, NoMagnetometerIsRefused) {
   ImuLog log = Readings(Mat3::Identity(), 300, 0.0, 4);
   log.mag.resize(0, 3);
