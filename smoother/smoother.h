@@ -27,6 +27,33 @@
 
 namespace mimu::smoother {
 
+/// Wall time of Smooth()'s stages (smoother/stages.h), s; they add up to total_time_s less the
+/// input checks. Reading and writing files is the caller's (apps/smooth.cc, bench/smoother).
+struct StageTimes {
+  double prepare_magnetometer = 0.0;  ///< sphere fit (when asked), latency estimate and shift
+  double initialise = 0.0;            ///< knots (Discretise) and the init filter pass
+  double rest = 0.0;                  ///< rest detection
+  double preintegration = 0.0;        ///< all preintegration passes (one per solve)
+  double init_magnetometer = 0.0;     ///< reference field, first disturbance mask
+  double build_problem = 0.0;         ///< building the Ceres problems and destroying them
+  double solve = 0.0;                 ///< the Ceres solves (and the covariance, when asked)
+  double detect_disturbances = 0.0;   ///< the detector between solves
+  double result = 0.0;                ///< per-sample trajectory and summary (MakeResult)
+
+  template <class V>
+  void Visit(V& v) {
+    v("prepare_magnetometer", &prepare_magnetometer);
+    v("initialise", &initialise);
+    v("rest", &rest);
+    v("preintegration", &preintegration);
+    v("init_magnetometer", &init_magnetometer);
+    v("build_problem", &build_problem);
+    v("solve", &solve);
+    v("detect_disturbances", &detect_disturbances);
+    v("result", &result);
+  }
+};
+
 struct SmootherSummary {
   bool usable = false;
   double initial_cost = 0.0;
@@ -59,6 +86,7 @@ struct SmootherSummary {
   double acc_disturbed_fraction = 0.0;
   double rest_fraction = 0.0;
   std::string brief_report;  ///< Ceres BriefReport of the last solve
+  StageTimes stage_times;    ///< where total_time_s went
 
   /// The summary JSON's keys (data/README.md), written with io::WriteParams.
   template <class V>
@@ -88,6 +116,7 @@ struct SmootherSummary {
     v("mag_delay_s", &mag_delay_s);
     v("mag_delay_estimated", &mag_delay_estimated);
     v("ceres_brief_report", &brief_report);
+    v.Section("stage_times", &stage_times);
   }
 };
 

@@ -15,12 +15,12 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <string>
 
+#include "bench/smoother/repeat_log.h"
 #include "core/io/broad_mat.h"
 #include "eval/data_paths.h"
 #include "sim/scenarios.h"
@@ -38,24 +38,6 @@ constexpr double kTargetRatio = 4.5;
 std::string& SourceDescription() {
   static std::string s;
   return s;
-}
-
-/// Appends the first `count` samples of `src` to `out`, on timestamps continuing from out's
-/// last one with the source's sample interval.
-void Append(const mimu::ImuLog& src, int count, mimu::ImuLog* out) {
-  const int n0 = out->size();
-  const double dt = src.MeanDt();
-  const double t0 = n0 == 0 ? src.t[0] : out->t[n0 - 1] + dt;
-  out->t.conservativeResize(n0 + count);
-  out->gyr.conservativeResize(n0 + count, 3);
-  out->acc.conservativeResize(n0 + count, 3);
-  out->mag.conservativeResize(n0 + count, 3);
-  for (int i = 0; i < count; ++i) {
-    out->t[n0 + i] = t0 + i * dt;
-    out->gyr.row(n0 + i) = src.gyr.row(i);
-    out->acc.row(n0 + i) = src.acc.row(i);
-    out->mag.row(n0 + i) = src.mag.row(i);
-  }
 }
 
 mimu::ImuLog BaseLog() {
@@ -79,9 +61,7 @@ const mimu::ImuLog& LogOfSize(int n) {
   auto it = cache.find(n);
   if (it != cache.end()) return it->second;
   static const mimu::ImuLog base = BaseLog();
-  mimu::ImuLog log;
-  while (log.size() < n) Append(base, std::min(base.size(), n - log.size()), &log);
-  return cache.emplace(n, std::move(log)).first->second;
+  return cache.emplace(n, mimu::bench::RepeatForward(base, n)).first->second;
 }
 
 void BM_Smooth(benchmark::State& state) {
