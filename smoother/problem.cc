@@ -20,6 +20,31 @@ namespace {
 constexpr double kHeadingGaugeInfo = 1e3;
 /// Lower bound of the estimated field magnitude, relative to the reference.
 constexpr double kMinFieldRel = 1e-6;
+/// Ceres' function tolerance: a step changing the cost by less than this, relative, ends a solve.
+constexpr double kFunctionTolerance = 1e-7;
+/// A rejected step whose predicted decrease is below this many function tolerances (relative to
+/// the cost) ends a solve (StallTerminator).
+constexpr double kStallToleranceFactor = 10.0;
+
+/// Ends a solve successfully at a rejected step that the LM model predicted to gain less than
+/// kStallToleranceFactor function tolerances. The heading-only magnetometer Jacobians
+/// (HeadingOnlyJacobian) are not the residuals' true derivatives, so near the optimum the model
+/// is wrong at that scale: the steps fail (tr_ratio < 0) and LM shrinks the radius, many times,
+/// until one candidate changes the cost by less than the function tolerance and the solve ends
+/// anyway, at practically the same state (trial 07: 7 of 10 iterations, docs/tuning.md). Ceres
+/// keeps the last accepted state; the summary's termination is USER_SUCCESS.
+class StallTerminator : public ceres::IterationCallback {
+ public:
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration == 0 || !s.step_is_valid || s.step_is_successful || s.relative_decrease == 0.0)
+      return ceres::SOLVER_CONTINUE;
+    // relative_decrease is the actual over the predicted cost change.
+    const double predicted = s.cost_change / s.relative_decrease;
+    return std::abs(predicted) <= kStallToleranceFactor * kFunctionTolerance * s.cost
+               ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+               : ceres::SOLVER_CONTINUE;
+  }
+};
 
 /// Gyro and accelerometer factors, velocity prior and rest between the knots, and the gyro
 /// bias's prior and random walk.
@@ -202,7 +227,9 @@ void SolveProblem(int it, Context* c, ceres::Problem* problem) {
   opts.max_num_iterations =
       last_solve ? sp.max_iterations : std::min(sp.max_iterations, sp.detection_iterations);
   opts.minimizer_progress_to_stdout = sp.verbose;
-  opts.function_tolerance = 1e-7;
+  opts.function_tolerance = kFunctionTolerance;
+  StallTerminator stall;
+  opts.callbacks.push_back(&stall);
   // Every solve starts near its optimum (a filter pass, then the previous solve), so LM may
   // take full Gauss-Newton steps from the start (halves the iterations at identical results).
   opts.initial_trust_region_radius = 1e8;
