@@ -19,6 +19,7 @@
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/cost_function.h>
 #include <ceres/manifold.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -82,7 +83,11 @@ struct GyroFactorT {
     return Residual<T>(qi, qj, b, s, r);
   }
 
-  static ceres::CostFunction* Create(const KnotInterval& k) {
+  /// The factor the smoother uses: hand-written Jacobians without the scale block
+  /// (GyroFactorAnalytic), autodiff with it.
+  static ceres::CostFunction* Create(const KnotInterval& k);
+  /// Autodiff of Residual() (the reference the analytic Jacobians are tested against).
+  static ceres::CostFunction* CreateAutoDiff(const KnotInterval& k) {
     if constexpr (kWithScale) {
       return new ceres::AutoDiffCostFunction<GyroFactorT, 3, 4, 4, 3, 9>(new GyroFactorT(k));
     } else {
@@ -98,6 +103,82 @@ struct GyroFactorT {
 };
 using GyroFactor = GyroFactorT<false>;
 using GyroScaleFactor = GyroFactorT<true>;
+
+namespace internal {
+
+/// The 4x4 matrices of quaternion products on Eigen's coefficient order [x, y, z, w]:
+/// a ⊗ b = QuatLeft(a) b = QuatRight(b) a.
+inline Eigen::Matrix4d QuatLeft(const Quat& a) {
+  Eigen::Matrix4d m;
+  m.topLeftCorner<3, 3>() = a.w() * Mat3::Identity() + Skew(a.vec());
+  m.topRightCorner<3, 1>() = a.vec();
+  m.bottomLeftCorner<1, 3>() = -a.vec().transpose();
+  m(3, 3) = a.w();
+  return m;
+}
+inline Eigen::Matrix4d QuatRight(const Quat& b) {
+  Eigen::Matrix4d m;
+  m.topLeftCorner<3, 3>() = b.w() * Mat3::Identity() - Skew(b.vec());
+  m.topRightCorner<3, 1>() = b.vec();
+  m.bottomLeftCorner<1, 3>() = -b.vec().transpose();
+  m(3, 3) = b.w();
+  return m;
+}
+
+}  // namespace internal
+
+/// GyroFactor with hand-written Jacobians (it and VelocityFactor are most of the problem's
+/// residuals; docs/tuning.md has the time saved). The residual is GyroFactor::Residual itself.
+/// With E = (ΔR̄ ⊗ corr)* and P = q_i* ⊗ q_j, err = E ⊗ P and r = ±2 σ⁻¹ vec(err) (the sign of
+/// SmallLog is constant almost everywhere), so, in the ambient quaternion coordinates,
+///   ∂err/∂q_i = L(E) R(q_j) C,  ∂err/∂q_j = L(E) L(q_i*),  C = diag(−1, −1, −1, 1),
+///   ∂err/∂b = R(ΔR̄* ⊗ P) ∂corr*/∂φ J_b, with corr* = [−φ/2, 1] (err = corr* ⊗ ΔR̄* ⊗ P).
+class GyroFactorAnalytic final : public ceres::SizedCostFunction<3, 4, 4, 3> {
+ public:
+  explicit GyroFactorAnalytic(const KnotInterval& k) : f_(k) {}
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    f_.Residual<double>(p[0], p[1], p[2], nullptr, r);
+    if (jac == nullptr) return true;
+    using internal::QuatLeft;
+    using internal::QuatRight;
+    using RowMajor34 = Eigen::Matrix<double, 3, 4, Eigen::RowMajor>;
+    const Eigen::Map<const Quat> qi(p[0]), qj(p[1]);
+    const Eigen::Map<const Vec3> b(p[2]);
+    const Vec3 phi = f_.J_b * (b - f_.b_lin);
+    const Quat corr(1.0, 0.5 * phi.x(), 0.5 * phi.y(), 0.5 * phi.z());
+    const Quat E = (f_.dR * corr).conjugate();
+    const Quat P = qi.conjugate() * qj;
+    const double k = ((E * P).w() < 0.0 ? -2.0 : 2.0) * f_.sqrt_info;
+    if (jac[0] != nullptr) {
+      Eigen::Matrix4d m = QuatLeft(E) * QuatRight(qj);
+      m.leftCols<3>() *= -1.0;
+      Eigen::Map<RowMajor34> j(jac[0]);
+      j = k * m.topRows<3>();
+    }
+    if (jac[1] != nullptr) {
+      Eigen::Map<RowMajor34> j(jac[1]);
+      j = k * (QuatLeft(E) * QuatLeft(qi.conjugate())).topRows<3>();
+    }
+    if (jac[2] != nullptr) {
+      const Quat Q = f_.dR.conjugate() * P;
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> j(jac[2]);
+      j = (-0.5 * k) * QuatRight(Q).topLeftCorner<3, 3>() * f_.J_b;
+    }
+    return true;
+  }
+
+ private:
+  const GyroFactor f_;
+};
+
+template <bool kWithScale>
+ceres::CostFunction* GyroFactorT<kWithScale>::Create(const KnotInterval& k) {
+  if constexpr (kWithScale) {
+    return CreateAutoDiff(k);
+  } else {
+    return new GyroFactorAnalytic(k);
+  }
+}
 
 /// Accelerometer as velocity increments: the specific force a = R^T (a_E − g_E) integrated
 /// between knots gives v_j = v_i + g_E Δt + R_i Δv, so (Forster et al. 2017, Eq. 37)
@@ -121,7 +202,10 @@ struct VelocityFactor {
     return true;
   }
 
-  static ceres::CostFunction* Create(const KnotInterval& k) {
+  /// The factor the smoother uses: hand-written Jacobians (VelocityFactorAnalytic).
+  static ceres::CostFunction* Create(const KnotInterval& k);
+  /// Autodiff of operator() (the reference the analytic Jacobians are tested against).
+  static ceres::CostFunction* CreateAutoDiff(const KnotInterval& k) {
     return new ceres::AutoDiffCostFunction<VelocityFactor, 3, 4, 3, 3, 3>(new VelocityFactor(k));
   }
 
@@ -130,6 +214,48 @@ struct VelocityFactor {
   const double dt;
   const double sqrt_info;
 };
+
+/// VelocityFactor with hand-written Jacobians; the residual is VelocityFactor's operator().
+/// Eigen rotates u = v_j − v_i − g_E Δt by q_i* as f = u − 2w (a × u) + 2 a × (a × u), with
+/// a = vec(q_i), w = q_i.w, so in the ambient quaternion coordinates
+///   ∂f/∂a = 2w [u]x + 2 (a uᵀ + (a·u) I − 2 u aᵀ),  ∂f/∂w = −2 a × u,
+///   ∂f/∂u = M = I − 2w [a]x + 2 [a]x²  (= R_iᵀ for a unit q_i).
+class VelocityFactorAnalytic final : public ceres::SizedCostFunction<3, 4, 3, 3, 3> {
+ public:
+  explicit VelocityFactorAnalytic(const KnotInterval& k) : f_(k) {}
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    f_(p[0], p[1], p[2], p[3], r);
+    if (jac == nullptr) return true;
+    using RowMajor33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    const Eigen::Map<const Vec3> a(p[0]), vi(p[1]), vj(p[2]);
+    const double w = p[0][3];
+    Vec3 u = vj - vi;
+    u.z() += kGravity * f_.dt;
+    const double s = f_.sqrt_info;
+    if (jac[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> jq(jac[0]);
+      jq.leftCols<3>() =
+          s * (2.0 * w * Skew(u) +
+               2.0 * (a * u.transpose() + a.dot(u) * Mat3::Identity() - 2.0 * u * a.transpose()));
+      jq.col(3) = (-2.0 * s) * a.cross(u);
+    }
+    if (jac[1] != nullptr || jac[2] != nullptr) {
+      const Mat3 A = Skew(a);
+      const Mat3 M = Mat3::Identity() - 2.0 * w * A + 2.0 * A * A;
+      if (jac[1] != nullptr) Eigen::Map<RowMajor33>{jac[1]} = -s * M;
+      if (jac[2] != nullptr) Eigen::Map<RowMajor33>{jac[2]} = s * M;
+    }
+    if (jac[3] != nullptr) Eigen::Map<RowMajor33>{jac[3]} = -s * f_.J_ba;
+    return true;
+  }
+
+ private:
+  const VelocityFactor f_;
+};
+
+inline ceres::CostFunction* VelocityFactor::Create(const KnotInterval& k) {
+  return new VelocityFactorAnalytic(k);
+}
 
 /// Zero-mean velocity prior: r = v / σ_v,eff. Motion-capture volumes and human motion keep
 /// velocity bounded; with the correlation time τ the information per knot is Δt/(σ_v² τ).

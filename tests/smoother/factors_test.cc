@@ -1,7 +1,9 @@
 // The smoother's residuals (smoother/factors.h; this is the only test file that includes it, so
 // its autodiff templates compile in one test translation unit):
-//  - autodiff Jacobians against Ceres' GradientChecker (Ridders' numeric differences) at seeded
-//    random points, quaternion blocks on EigenQuaternionManifold;
+//  - Jacobians (autodiff, and the hand-written ones of GyroFactor and VelocityFactor) against
+//    Ceres' GradientChecker (Ridders' numeric differences) at seeded random points, quaternion
+//    blocks on EigenQuaternionManifold; the hand-written ones also against autodiff of the same
+//    residual, in the ambient coordinates;
 //  - every residual vanishes at the true state of a consistent synthetic log, and has the
 //    hand-derived value off it;
 //  - HeadingOnlyJacobian removes exactly the earth-frame tilt directions.
@@ -244,6 +246,87 @@ void CheckWrongJacobian() {
 
 TEST(SmootherFactorCheckerTest, CatchesAWrongJacobian) {
   EXPECT_NONFATAL_FAILURE(CheckWrongJacobian(), "wrong, block 0");
+}
+
+// --- Hand-written Jacobians against autodiff of the same residual ---
+
+/// Residuals and ambient Jacobians (every block, quaternions in their 4 coordinates) of two
+/// cost functions agree: residuals to 1e-12 and Jacobians to 1e-9, relative to the largest entry
+/// (of the residual, of each block).
+void ExpectSameEvaluation(const ceres::CostFunction& a, const ceres::CostFunction& b,
+                          const std::vector<const double*>& params, const char* what) {
+  ASSERT_EQ(a.parameter_block_sizes(), b.parameter_block_sizes());
+  ASSERT_EQ(a.num_residuals(), b.num_residuals());
+  const int nr = a.num_residuals();
+  const std::vector<int32_t>& sizes = a.parameter_block_sizes();
+  std::vector<Eigen::VectorXd> ja(sizes.size()), jb(sizes.size());
+  std::vector<double*> pa, pb;
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    ja[k].setZero(nr * sizes[k]);
+    jb[k].setConstant(nr * sizes[k], 1.0);  // no entry may be left unwritten
+    pa.push_back(ja[k].data());
+    pb.push_back(jb[k].data());
+  }
+  Eigen::VectorXd ra(nr), rb(nr);
+  ASSERT_TRUE(a.Evaluate(params.data(), ra.data(), pa.data())) << what;
+  ASSERT_TRUE(b.Evaluate(params.data(), rb.data(), pb.data())) << what;
+  // Same code on doubles, but Eigen vectorises the double quaternion products and not the
+  // Jet ones: the residuals agree to rounding only.
+  EXPECT_LT((ra - rb).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, ra.cwiseAbs().maxCoeff()))
+      << what << "\n"
+      << ra << "\n"
+      << rb;
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    const double scale = std::max(1e-3, ja[k].cwiseAbs().maxCoeff());
+    EXPECT_LT((ja[k] - jb[k]).cwiseAbs().maxCoeff(), 1e-9 * scale)
+        << what << ", block " << k << "\nautodiff " << ja[k].transpose() << "\nanalytic "
+        << jb[k].transpose();
+  }
+}
+
+TEST_F(SmootherFactorJacobianTest, GyroAnalyticMatchesAutoDiff) {
+  const CostPtr autodiff(GyroFactor::CreateAutoDiff(interval_));
+  const CostPtr analytic(GyroFactor::Create(interval_));
+  ASSERT_NE(dynamic_cast<const GyroFactorAnalytic*>(analytic.get()), nullptr);
+  for (int i = 0; i < kRandomPoints; ++i) {
+    const Quat qi = rnd_.Rotation();
+    QuatBlock bi(qi), bj(qi * interval_.dR * rnd_.Rotation(0.3));
+    // Also off the unit sphere (the derivatives are of the ambient formula) and past w < 0.
+    if (i % 4 == 1) bi.v[0] += 0.05;
+    if (i % 4 == 2) bj.v[2] -= 0.05;
+    if (i % 4 == 3)
+      for (double& c : bj.v) c = -c;
+    const Vec3 b = kGyrBias + rnd_.Vector(0.05);
+    ExpectSameEvaluation(*autodiff, *analytic, {bi.v, bj.v, b.data()}, "gyro");
+  }
+}
+
+TEST_F(SmootherFactorJacobianTest, VelocityAnalyticMatchesAutoDiff) {
+  const CostPtr autodiff(VelocityFactor::CreateAutoDiff(interval_));
+  const CostPtr analytic(VelocityFactor::Create(interval_));
+  ASSERT_NE(dynamic_cast<const VelocityFactorAnalytic*>(analytic.get()), nullptr);
+  for (int i = 0; i < kRandomPoints; ++i) {
+    QuatBlock q(rnd_.Rotation());
+    if (i % 2 == 1) q.v[1] *= 1.1;  // off the unit sphere
+    const Vec3 vi = rnd_.Vector(2.0), vj = rnd_.Vector(2.0), ba = rnd_.Vector(0.2);
+    ExpectSameEvaluation(*autodiff, *analytic, {q.v, vi.data(), vj.data(), ba.data()}, "velocity");
+  }
+}
+
+TEST_F(SmootherFactorJacobianTest, AnalyticFactorsAcceptPartialJacobianRequests) {
+  const CostPtr gyro(GyroFactor::Create(interval_));
+  const CostPtr vel(VelocityFactor::Create(interval_));
+  const QuatBlock qi(rnd_.Rotation()), qj(rnd_.Rotation());
+  const Vec3 b = kGyrBias, v = rnd_.Vector(1.0), ba = Vec3::Zero();
+  double r[3], j4[12], j3[9];
+  const double* gp[] = {qi.v, qj.v, b.data()};
+  double* gj[] = {nullptr, j4, nullptr};
+  EXPECT_TRUE(gyro->Evaluate(gp, r, gj));
+  const double* vp[] = {qi.v, v.data(), v.data(), ba.data()};
+  double* vj[] = {nullptr, nullptr, j3, nullptr};
+  EXPECT_TRUE(vel->Evaluate(vp, r, vj));
+  EXPECT_TRUE(gyro->Evaluate(gp, r, nullptr));
+  EXPECT_TRUE(vel->Evaluate(vp, r, nullptr));
 }
 
 // --- Residuals at and near the true state ---
