@@ -72,24 +72,36 @@ MagDelayEstimate EstimateMagDelay(const ImuLog& log, const MagDelayParams& p) {
   if (est.windows < p.min_windows) return est;
 
   // Σ over windows of log(scatter of q(t_k − τ) m_k), for a lag of `c` samples. A window
-  // with zero or non-finite scatter counts as 0 for every candidate.
+  // with zero or non-finite scatter counts as 0 for every candidate. Whole-sample lags (most of
+  // the candidates) rotate with precomputed matrices; the readings are copied per window so the
+  // inner loop reads them contiguously.
+  std::vector<Mat3> R(q.size());
+  for (size_t j = 0; j < q.size(); ++j) R[j] = q[j].toRotationMatrix();
+  std::vector<Vec3> m(starts.size() * win);
+  for (size_t w = 0; w < starts.size(); ++w)
+    for (int k = 0; k < win; ++k) m[w * win + k] = log.mag.row(starts[w] + k).transpose();
   std::vector<Vec3> mE(win);
   auto total_cost = [&](double c) {
+    const bool whole = c == std::floor(c);
     double total = 0.0;
     for (size_t w = 0; w < starts.size(); ++w) {
       const Quat* qw = &q[w * span];
+      const Mat3* Rw = &R[w * span];
+      const Vec3* mw = &m[w * win];
       Vec3 mean = Vec3::Zero();
       for (int k = 0; k < win; ++k) {
         const double x = margin + k - c;
         const int j0 = static_cast<int>(std::floor(x));
-        const double a = x - j0;
-        // Adjacent samples differ by a small rotation: normalised lerp is slerp to O(angle³).
-        Quat qk = qw[j0];
-        if (a > 0.0) {
+        if (whole) {
+          mE[k] = Rw[j0] * mw[k];
+        } else {
+          // Adjacent samples differ by a small rotation: normalised lerp is slerp to O(angle³).
+          const double a = x - j0;
+          Quat qk;
           qk.coeffs() = (1.0 - a) * qw[j0].coeffs() + a * qw[j0 + 1].coeffs();
           qk.normalize();
+          mE[k] = qk * mw[k];
         }
-        mE[k] = qk * log.mag.row(starts[w] + k).transpose();
         mean += mE[k];
       }
       mean /= win;

@@ -39,10 +39,12 @@ KnotInterval Preintegrate(const ImuLog& log, int s0, int s1, const Vec3& bias_li
     const Mat3 Rstep = step.toRotationMatrix();
     const Mat3 Jr_dt = (Mat3::Identity() - 0.5 * Skew(phi)) * dts;
     J = Rstep.transpose() * J - Jr_dt;
-    // A scale error acts like a rate of +S ω: W maps s (row-major S) to S ω.
-    Eigen::Matrix<double, 3, 9> W = Eigen::Matrix<double, 3, 9>::Zero();
-    for (int r = 0; r < 3; ++r) W.block<1, 3>(r, 3 * r) = w.transpose();
-    k.J_scale = Rstep.transpose() * k.J_scale + Jr_dt * W;
+    // A scale error acts like a rate of +S ω: W maps s (row-major S) to S ω, W(r, 3r + c) =
+    // ω_c, so column 3r + c of Jr_dt W is ω_c times column r of Jr_dt (the product without
+    // its zero terms).
+    k.J_scale = Rstep.transpose() * k.J_scale;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) k.J_scale.col(3 * r + c) += Jr_dt.col(r) * w[c];
     dq = (dq * step).normalized();
     // White noise: variance density²·Δt per sample; rate error: (ε |ω| Δt)².
     const double rate_err = noise.gyr_rate_error * w.norm() * dts;
