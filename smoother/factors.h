@@ -405,14 +405,15 @@ class HeadingOnlyJacobian : public ceres::CostFunction {
                 double** jacobians) const override {
     if (!inner_->Evaluate(parameters, residuals, jacobians)) return false;
     if (jacobians == nullptr || jacobians[0] == nullptr) return true;
-    const int nr = num_residuals();
     Eigen::Matrix<double, 4, 3, Eigen::RowMajor> P;
     manifold_.PlusJacobian(parameters[0], P.data());
-    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>> J(jacobians[0], nr, 4);
-    Eigen::Matrix<double, Eigen::Dynamic, 3> Jt = J * P;
-    Jt.col(0).setZero();
-    Jt.col(1).setZero();
-    J = Jt * P.transpose();
+    // With Π = e_z e_zᵀ, J P Π Pᵀ = (J p) pᵀ for p = P e_z: one dot product and one scaling
+    // per residual row, without dynamic-size temporaries (this runs for every clean knot).
+    const Eigen::Vector4d p = P.col(2);
+    for (int r = 0; r < num_residuals(); ++r) {
+      Eigen::Map<Eigen::RowVector4d> row(jacobians[0] + 4 * r);
+      row = row.dot(p.transpose()) * p.transpose();
+    }
     return true;
   }
 
