@@ -115,7 +115,8 @@ Eigen::MatrixXd ReadMatrix(mat_t* mat, const std::string& path, const char* name
                                            static_cast<Eigen::Index>(c));
 }
 
-void CheckFinite(const std::string& path, const char* name, const Eigen::MatrixXd& m) {
+template <class M>
+void CheckFinite(const std::string& path, const char* name, const M& m) {
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     if (!m.row(i).allFinite()) {
       throw Error(path + ": variable '" + name + "' row " + std::to_string(i + 1) + " (sample " +
@@ -130,49 +131,55 @@ std::string Lower(std::string s) {
   return s;
 }
 
-}  // namespace
-
-BroadTrial ReadBroadMat(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw Error(path + ": file does not exist");
-  MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
-  if (!mat) throw Error(path + ": not a readable MATLAB .mat file");
-
-  BroadTrial trial;
-  trial.name = std::filesystem::path(path).stem().string();
-
+/// The sampling rate and the IMU variables of an open BROAD file, checked, on t_k = k / rate.
+ImuLog ReadImuVariables(mat_t* mat, const std::string& path, double* rate_hz) {
   size_t r, c;
-  const std::vector<double> rate = ReadNumeric(mat.get(), path, "sampling_rate", &r, &c);
+  const std::vector<double> rate = ReadNumeric(mat, path, "sampling_rate", &r, &c);
   if (r * c != 1) {
     throw Error(path + ": variable 'sampling_rate' has shape " + ShapeString(r, c) +
                 ", expected 1 x 1");
   }
-  trial.sampling_rate_hz = rate[0];
+  *rate_hz = rate[0];
   if (!(rate[0] >= kMinSamplingRateHz && rate[0] <= kMaxSamplingRateHz)) {
     std::ostringstream os;
     os << path << ": variable 'sampling_rate' = " << rate[0] << " Hz is not plausible";
     throw Error(os.str());
   }
-
   size_t n = 0;
-  const Eigen::MatrixXd gyr = ReadMatrix(mat.get(), path, "imu_gyr", 3, &n);
-  const Eigen::MatrixXd acc = ReadMatrix(mat.get(), path, "imu_acc", 3, &n);
-  const Eigen::MatrixXd mag = ReadMatrix(mat.get(), path, "imu_mag", 3, &n);
+  ImuLog imu;
+  imu.gyr = ReadMatrix(mat, path, "imu_gyr", 3, &n);
+  imu.acc = ReadMatrix(mat, path, "imu_acc", 3, &n);
+  imu.mag = ReadMatrix(mat, path, "imu_mag", 3, &n);
+  CheckFinite(path, "imu_gyr", imu.gyr);
+  CheckFinite(path, "imu_acc", imu.acc);
+  CheckFinite(path, "imu_mag", imu.mag);
+  // BROAD has no time column: sample k is at t_k = k / sampling_rate (q_k after gyro sample k).
+  const Eigen::Index N = static_cast<Eigen::Index>(n);
+  imu.t.resize(N);
+  for (Eigen::Index k = 0; k < N; ++k) imu.t[k] = static_cast<double>(k) / rate[0];
+  return imu;
+}
+
+MatPtr OpenMat(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw Error(path + ": file does not exist");
+  MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  if (!mat) throw Error(path + ": not a readable MATLAB .mat file");
+  return mat;
+}
+
+}  // namespace
+
+BroadTrial ReadBroadMat(const std::string& path) {
+  MatPtr mat = OpenMat(path);
+  BroadTrial trial;
+  trial.name = std::filesystem::path(path).stem().string();
+  trial.imu = ReadImuVariables(mat.get(), path, &trial.sampling_rate_hz);
+  size_t n = static_cast<size_t>(trial.imu.size());
   const Eigen::MatrixXd quat = ReadMatrix(mat.get(), path, "opt_quat", 4, &n);
   const Eigen::MatrixXd pos = ReadMatrix(mat.get(), path, "opt_pos", 3, &n);
   const Eigen::MatrixXd movement = ReadMatrix(mat.get(), path, "movement", 1, &n);
-  CheckFinite(path, "imu_gyr", gyr);
-  CheckFinite(path, "imu_acc", acc);
-  CheckFinite(path, "imu_mag", mag);
-
   const Eigen::Index N = static_cast<Eigen::Index>(n);
-  // BROAD has no time column: sample k is at t_k = k / sampling_rate (q_k after gyro sample k).
-  VecX t(N);
-  for (Eigen::Index k = 0; k < N; ++k) t[k] = static_cast<double>(k) / trial.sampling_rate_hz;
-
-  trial.imu.t = t;
-  trial.imu.gyr = gyr;
-  trial.imu.acc = acc;
-  trial.imu.mag = mag;
+  const VecX& t = trial.imu.t;
 
   trial.reference.t = t;
   trial.reference.q_wxyz = quat;  // BROAD stores [w x y z], the toolkit's row order
@@ -232,8 +239,16 @@ bool IsMatFile(const std::string& path) {
   return lower.size() >= 4 && lower.compare(lower.size() - 4, 4, ".mat") == 0;
 }
 
+ImuLog ReadBroadImu(const std::string& path) {
+  MatPtr mat = OpenMat(path);
+  double rate_hz = 0.0;
+  ImuLog imu = ReadImuVariables(mat.get(), path, &rate_hz);
+  imu.Validate(path);
+  return imu;
+}
+
 ImuLog ReadImuAny(const std::string& path) {
-  return IsMatFile(path) ? ReadBroadMat(path).imu : ReadImuCsv(path);
+  return IsMatFile(path) ? ReadBroadImu(path) : ReadImuCsv(path);
 }
 
 }  // namespace mimu::io

@@ -24,6 +24,10 @@ struct BroadTrial {
 /// unreadable, a variable is missing, has the wrong shape or type, or IMU data is not finite.
 BroadTrial ReadBroadMat(const std::string& path);
 
+/// The IMU part of a BROAD .mat file (sampling_rate and imu_*, with ReadBroadMat's checks of
+/// them): the optical reference is not read (it is most of the file's variables).
+ImuLog ReadBroadImu(const std::string& path);
+
 /// Samples [first, first + count) of a trial, keeping the original timestamps t_k = k / rate
 /// (so an excerpt's first sample is at first / rate, not 0). Throws mimu::Error when the range
 /// is empty or outside the trial.
@@ -32,7 +36,7 @@ BroadTrial SliceBroadTrial(const BroadTrial& trial, int first, int count);
 /// True when the path ends in ".mat" (case-insensitive): the CLI's dispatch between readers.
 bool IsMatFile(const std::string& path);
 
-/// Loads an IMU log from a CSV or BROAD .mat file (dispatch on the extension).
+/// Loads an IMU log from a CSV or BROAD .mat file (ReadBroadImu; dispatch on the extension).
 ImuLog ReadImuAny(const std::string& path);
 
 }  // namespace mimu::io

@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -247,12 +248,30 @@ MatX4 ReadQuatColumns(const CsvTable& table) {
   return q;
 }
 
-void AppendRow(std::string* out, const std::vector<const VecX*>& cols, Eigen::Index i) {
-  char buf[kMaxDoubleChars];
+/// A column's last formatted value: a value bitwise equal to the previous row's reuses its text
+/// (piecewise-constant columns such as the smoother's bias and flags are common).
+struct LastField {
+  uint64_t bits = 0;
+  bool valid = false;
+  char text[kMaxDoubleChars];
+  int size = 0;
+};
+
+void AppendRow(std::string* out, const std::vector<const VecX*>& cols, Eigen::Index i,
+               std::vector<LastField>* last) {
   for (size_t c = 0; c < cols.size(); ++c) {
     if (c > 0) out->push_back(',');
-    const auto res = std::to_chars(buf, buf + sizeof(buf), (*cols[c])[i]);
-    out->append(buf, res.ptr);
+    const double v = (*cols[c])[i];
+    uint64_t bits;
+    std::memcpy(&bits, &v, sizeof(bits));
+    LastField& f = (*last)[c];
+    if (!f.valid || f.bits != bits) {
+      const auto res = std::to_chars(f.text, f.text + sizeof(f.text), v);
+      f.size = static_cast<int>(res.ptr - f.text);
+      f.bits = bits;
+      f.valid = true;
+    }
+    out->append(f.text, static_cast<size_t>(f.size));
   }
   out->push_back('\n');
 }
@@ -274,7 +293,8 @@ std::string FormatTable(const CsvTable& table) {
   out.push_back('\n');
   const Eigen::Index n = table.columns[0].size();
   out.reserve(out.size() + static_cast<size_t>(n) * cols.size() * 20);
-  for (Eigen::Index i = 0; i < n; ++i) AppendRow(&out, cols, i);
+  std::vector<LastField> last(cols.size());
+  for (Eigen::Index i = 0; i < n; ++i) AppendRow(&out, cols, i, &last);
   return out;
 }
 

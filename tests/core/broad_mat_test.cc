@@ -109,6 +109,11 @@ TEST(BroadMatTest, ReadImuAnyDispatchesOnExtension) {
   MIMU_SKIP_WITHOUT_BROAD(kFastRotation);
   const std::string mat = mimu::testing::BroadTrialPath(kFastRotation);
   const ImuLog from_mat = ReadImuAny(mat);
+  const BroadTrial trial = ReadBroadMat(mat);
+  EXPECT_EQ(from_mat.t, trial.imu.t);
+  EXPECT_EQ(from_mat.gyr, trial.imu.gyr);
+  EXPECT_EQ(from_mat.acc, trial.imu.acc);
+  EXPECT_EQ(from_mat.mag, trial.imu.mag);
   const std::string dir = mimu::testing::MakeTempDir("broad");
   const std::string csv = dir + "/imu.csv";
   WriteImuCsv(csv, from_mat);
@@ -241,6 +246,36 @@ TEST_F(BroadMatBadTest, ValidSyntheticFileReads) {
   EXPECT_TRUE(t.reference.q_wxyz.row(7).array().isNaN().all());
   EXPECT_EQ((*t.reference.extra.Find("movement"))[3], 0.0);
   EXPECT_EQ(t.reference.extra.Find("movement")->sum(), 49.0);
+}
+
+TEST_F(BroadMatBadTest, ImuOnlyReadMatchesTheTrialsImuAndItsChecks) {
+  MatVars v = ValidVars(30);
+  (*Var(&v, "imu_gyr"))(4, 0) = 0.25;
+  const std::string path = dir_ + "/imu.mat";
+  WriteMat(path, v);
+  const ImuLog imu = ReadBroadImu(path);
+  const BroadTrial t = ReadBroadMat(path);
+  EXPECT_EQ(imu.t, t.imu.t);
+  EXPECT_EQ(imu.gyr, t.imu.gyr);
+  EXPECT_EQ(imu.acc, t.imu.acc);
+  EXPECT_EQ(imu.mag, t.imu.mag);
+  EXPECT_EQ(ReadImuAny(path).gyr, t.imu.gyr);
+  // The IMU's defects are found as by ReadBroadMat; the optical reference is not read.
+  MatVars bad = ValidVars(20);
+  (*Var(&bad, "imu_mag"))(3, 2) = std::nan("");
+  WriteMat(dir_ + "/bad_imu.mat", bad);
+  try {
+    ReadBroadImu(dir_ + "/bad_imu.mat");
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'imu_mag' row 4 (sample 3) is not finite"),
+              std::string::npos)
+        << e.what();
+  }
+  MatVars bad_ref = ValidVars(20);
+  (*Var(&bad_ref, "opt_quat")).row(2).setZero();
+  WriteMat(dir_ + "/bad_ref.mat", bad_ref);
+  EXPECT_EQ(ReadBroadImu(dir_ + "/bad_ref.mat").size(), 20);
 }
 
 TEST_F(BroadMatBadTest, MissingVariable) {
