@@ -65,6 +65,9 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
     problem->SetParameterBlockConstant(st.acc_bias);
   }
   const VelocityPriorParams& vp = p.velocity;
+  // One loss for every velocity prior: losses are stateless, and the problem deletes a shared
+  // one once (a loss per residual was a third of the problem's allocations).
+  ceres::LossFunction* const vel_loss = c->ni > 0 ? new ceres::HuberLoss(vp.huber) : nullptr;
   const double vel_info_per_s = 1.0 / (vp.sigma * vp.sigma * vp.corr_time_s);
   for (int i = 0; i < c->ni; ++i) {
     const KnotInterval& k = c->iv[i];
@@ -77,8 +80,8 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
     }
     problem->AddResidualBlock(VelocityFactor::Create(k), nullptr, st.qk(i), st.vk(i), st.vk(i + 1),
                               st.acc_bias);
-    problem->AddResidualBlock(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)),
-                              new ceres::HuberLoss(vp.huber), st.vk(i));
+    problem->AddResidualBlock(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)), vel_loss,
+                              st.vk(i));
     bool all_rest = true;
     for (int s = c->knots[i]; s <= c->knots[i + 1] && all_rest; ++s) all_rest = c->rest[s];
     if (all_rest) {
@@ -103,13 +106,29 @@ enum class FieldAction { kAllAxes, kHeadingOnly };
 /// The full field vector of knot i, with the soft iron outside compensated segments and the
 /// knot's own hard iron (a compensated segment's knots with their segment's: with the global
 /// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
-void AddFullVector(Context* c, int i, double info, FieldAction action, ceres::Problem* problem) {
+/// The magnetometer residuals' Cauchy loss, made on first use and shared by all of them, as the
+/// velocity priors' Huber loss is (the problem takes it over with its first residual).
+class SharedCauchy {
+ public:
+  explicit SharedCauchy(double scale) : scale_(scale) {}
+  ceres::LossFunction* Get() {
+    if (loss_ == nullptr) loss_ = new ceres::CauchyLoss(scale_);
+    return loss_;
+  }
+
+ private:
+  double scale_;
+  ceres::LossFunction* loss_ = nullptr;
+};
+
+void AddFullVector(Context* c, int i, double info, FieldAction action, SharedCauchy* cauchy,
+                   ceres::Problem* problem) {
   State& st = c->st;
   const bool with_soft = c->soft_iron_on && st.knot_seg[i] < 0;
   ceres::CostFunction* f =
       with_soft ? MagFullSoftFactor::Create(c->iv[i], info) : MagFullFactor::Create(c->iv[i], info);
   if (action == FieldAction::kHeadingOnly) f = new HeadingOnlyJacobian(f);
-  auto* loss = new ceres::CauchyLoss(c->p.magnetometer.cauchy);
+  ceres::LossFunction* loss = cauchy->Get();
   if (with_soft) {
     problem->AddResidualBlock(f, loss, st.qk(i), st.field, st.hard_iron, st.soft_iron);
   } else {
@@ -123,12 +142,13 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
   State& st = c->st;
   // The magnetometer noise averages over the samples a knot spans.
   const double mag_info = std::sqrt(static_cast<double>(c->interval)) / c->mag_sigma;
+  SharedCauchy cauchy(m.cauchy);
   int n_mag = 0;
   for (int i = 0; i < c->ni; ++i) {
     if (c->mag_bad[i]) continue;
     ++n_mag;
     if (m.mode == MagMode::kFull) {
-      AddFullVector(c, i, mag_info, FieldAction::kAllAxes, problem);
+      AddFullVector(c, i, mag_info, FieldAction::kAllAxes, &cauchy, problem);
       continue;
     }
     // Soft rejection below the threshold: a knot whose field deviates by a fraction s of the
@@ -139,16 +159,16 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
       // With the joint hard iron, the full field vector against the tilt that gyro and
       // accelerometer give, still wrapped so that it moves only heading: the hard iron and the
       // field (magnitude and dip) see all three components, roll and pitch none.
-      AddFullVector(c, i, mag_info * soft, FieldAction::kHeadingOnly, problem);
+      AddFullVector(c, i, mag_info * soft, FieldAction::kHeadingOnly, &cauchy, problem);
       continue;
     }
     const double horiz = c->F_ref * std::cos(c->dip_ref);
     problem->AddResidualBlock(
         new HeadingOnlyJacobian(MagHeadingFactor::Create(c->iv[i], mag_info * horiz * soft)),
-        new ceres::CauchyLoss(m.cauchy), st.qk(i), st.HardIronAt(i));
+        cauchy.Get(), st.qk(i), st.HardIronAt(i));
     if (st.knot_seg[i] >= 0) {
-      problem->AddResidualBlock(MagNormFactor::Create(c->iv[i], mag_info),
-                                new ceres::CauchyLoss(m.cauchy), st.field, st.HardIronAt(i));
+      problem->AddResidualBlock(MagNormFactor::Create(c->iv[i], mag_info), cauchy.Get(), st.field,
+                                st.HardIronAt(i));
     }
   }
   return n_mag;
