@@ -20,6 +20,31 @@ namespace {
 constexpr double kHeadingGaugeInfo = 1e3;
 /// Lower bound of the estimated field magnitude, relative to the reference.
 constexpr double kMinFieldRel = 1e-6;
+/// Ceres' function tolerance: a step changing the cost by less than this, relative, ends a solve.
+constexpr double kFunctionTolerance = 1e-7;
+/// A rejected step whose predicted decrease is below this many function tolerances (relative to
+/// the cost) ends a solve (StallTerminator).
+constexpr double kStallToleranceFactor = 10.0;
+
+/// Ends a solve successfully at a rejected step that the LM model predicted to gain less than
+/// kStallToleranceFactor function tolerances. The heading-only magnetometer Jacobians
+/// (HeadingOnlyJacobian) are not the residuals' true derivatives, so near the optimum the model
+/// is wrong at that scale: the steps fail (tr_ratio < 0) and LM shrinks the radius, many times,
+/// until one candidate changes the cost by less than the function tolerance and the solve ends
+/// anyway, at practically the same state (trial 07: 7 of 10 iterations, docs/tuning.md). Ceres
+/// keeps the last accepted state; the summary's termination is USER_SUCCESS.
+class StallTerminator : public ceres::IterationCallback {
+ public:
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration == 0 || !s.step_is_valid || s.step_is_successful || s.relative_decrease == 0.0)
+      return ceres::SOLVER_CONTINUE;
+    // relative_decrease is the actual over the predicted cost change.
+    const double predicted = s.cost_change / s.relative_decrease;
+    return std::abs(predicted) <= kStallToleranceFactor * kFunctionTolerance * s.cost
+               ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+               : ceres::SOLVER_CONTINUE;
+  }
+};
 
 /// Gyro and accelerometer factors, velocity prior and rest between the knots, and the gyro
 /// bias's prior and random walk.
@@ -40,6 +65,9 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
     problem->SetParameterBlockConstant(st.acc_bias);
   }
   const VelocityPriorParams& vp = p.velocity;
+  // One loss for every velocity prior: losses are stateless, and the problem deletes a shared
+  // one once (a loss per residual was a third of the problem's allocations).
+  ceres::LossFunction* const vel_loss = c->ni > 0 ? new ceres::HuberLoss(vp.huber) : nullptr;
   const double vel_info_per_s = 1.0 / (vp.sigma * vp.sigma * vp.corr_time_s);
   for (int i = 0; i < c->ni; ++i) {
     const KnotInterval& k = c->iv[i];
@@ -52,8 +80,8 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
     }
     problem->AddResidualBlock(VelocityFactor::Create(k), nullptr, st.qk(i), st.vk(i), st.vk(i + 1),
                               st.acc_bias);
-    problem->AddResidualBlock(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)),
-                              new ceres::HuberLoss(vp.huber), st.vk(i));
+    problem->AddResidualBlock(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)), vel_loss,
+                              st.vk(i));
     bool all_rest = true;
     for (int s = c->knots[i]; s <= c->knots[i + 1] && all_rest; ++s) all_rest = c->rest[s];
     if (all_rest) {
@@ -78,13 +106,29 @@ enum class FieldAction { kAllAxes, kHeadingOnly };
 /// The full field vector of knot i, with the soft iron outside compensated segments and the
 /// knot's own hard iron (a compensated segment's knots with their segment's: with the global
 /// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
-void AddFullVector(Context* c, int i, double info, FieldAction action, ceres::Problem* problem) {
+/// The magnetometer residuals' Cauchy loss, made on first use and shared by all of them, as the
+/// velocity priors' Huber loss is (the problem takes it over with its first residual).
+class SharedCauchy {
+ public:
+  explicit SharedCauchy(double scale) : scale_(scale) {}
+  ceres::LossFunction* Get() {
+    if (loss_ == nullptr) loss_ = new ceres::CauchyLoss(scale_);
+    return loss_;
+  }
+
+ private:
+  double scale_;
+  ceres::LossFunction* loss_ = nullptr;
+};
+
+void AddFullVector(Context* c, int i, double info, FieldAction action, SharedCauchy* cauchy,
+                   ceres::Problem* problem) {
   State& st = c->st;
   const bool with_soft = c->soft_iron_on && st.knot_seg[i] < 0;
   ceres::CostFunction* f =
       with_soft ? MagFullSoftFactor::Create(c->iv[i], info) : MagFullFactor::Create(c->iv[i], info);
   if (action == FieldAction::kHeadingOnly) f = new HeadingOnlyJacobian(f);
-  auto* loss = new ceres::CauchyLoss(c->p.magnetometer.cauchy);
+  ceres::LossFunction* loss = cauchy->Get();
   if (with_soft) {
     problem->AddResidualBlock(f, loss, st.qk(i), st.field, st.hard_iron, st.soft_iron);
   } else {
@@ -98,12 +142,13 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
   State& st = c->st;
   // The magnetometer noise averages over the samples a knot spans.
   const double mag_info = std::sqrt(static_cast<double>(c->interval)) / c->mag_sigma;
+  SharedCauchy cauchy(m.cauchy);
   int n_mag = 0;
   for (int i = 0; i < c->ni; ++i) {
     if (c->mag_bad[i]) continue;
     ++n_mag;
     if (m.mode == MagMode::kFull) {
-      AddFullVector(c, i, mag_info, FieldAction::kAllAxes, problem);
+      AddFullVector(c, i, mag_info, FieldAction::kAllAxes, &cauchy, problem);
       continue;
     }
     // Soft rejection below the threshold: a knot whose field deviates by a fraction s of the
@@ -114,16 +159,16 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
       // With the joint hard iron, the full field vector against the tilt that gyro and
       // accelerometer give, still wrapped so that it moves only heading: the hard iron and the
       // field (magnitude and dip) see all three components, roll and pitch none.
-      AddFullVector(c, i, mag_info * soft, FieldAction::kHeadingOnly, problem);
+      AddFullVector(c, i, mag_info * soft, FieldAction::kHeadingOnly, &cauchy, problem);
       continue;
     }
     const double horiz = c->F_ref * std::cos(c->dip_ref);
     problem->AddResidualBlock(
         new HeadingOnlyJacobian(MagHeadingFactor::Create(c->iv[i], mag_info * horiz * soft)),
-        new ceres::CauchyLoss(m.cauchy), st.qk(i), st.HardIronAt(i));
+        cauchy.Get(), st.qk(i), st.HardIronAt(i));
     if (st.knot_seg[i] >= 0) {
-      problem->AddResidualBlock(MagNormFactor::Create(c->iv[i], mag_info),
-                                new ceres::CauchyLoss(m.cauchy), st.field, st.HardIronAt(i));
+      problem->AddResidualBlock(MagNormFactor::Create(c->iv[i], mag_info), cauchy.Get(), st.field,
+                                st.HardIronAt(i));
     }
   }
   return n_mag;
@@ -202,7 +247,9 @@ void SolveProblem(int it, Context* c, ceres::Problem* problem) {
   opts.max_num_iterations =
       last_solve ? sp.max_iterations : std::min(sp.max_iterations, sp.detection_iterations);
   opts.minimizer_progress_to_stdout = sp.verbose;
-  opts.function_tolerance = 1e-7;
+  opts.function_tolerance = kFunctionTolerance;
+  StallTerminator stall;
+  opts.callbacks.push_back(&stall);
   // Every solve starts near its optimum (a filter pass, then the previous solve), so LM may
   // take full Gauss-Newton steps from the start (halves the iterations at identical results).
   opts.initial_trust_region_radius = 1e8;

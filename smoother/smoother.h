@@ -28,6 +28,37 @@
 
 namespace mimu::smoother {
 
+/// Wall time of Smooth()'s stages (smoother/stages.h), s; they add up to total_time_s less the
+/// input checks. Reading and writing files is the caller's (apps/smooth.cc, bench/smoother).
+struct StageTimes {
+  /// The held-out test, and for an uncalibrated log the 6-axis pass and the fit
+  /// (smoother/self_calibration.h).
+  double self_calibration = 0.0;
+  double prepare_magnetometer = 0.0;  ///< sphere fit (when asked), latency estimate and shift
+  double initialise = 0.0;            ///< knots (Discretise) and the init filter pass
+  double rest = 0.0;                  ///< rest detection
+  double preintegration = 0.0;        ///< all preintegration passes (one per solve)
+  double init_magnetometer = 0.0;     ///< reference field, first disturbance mask
+  double build_problem = 0.0;         ///< building the Ceres problems and destroying them
+  double solve = 0.0;                 ///< the Ceres solves (and the covariance, when asked)
+  double detect_disturbances = 0.0;   ///< the detector between solves
+  double result = 0.0;                ///< per-sample trajectory and summary (MakeResult)
+
+  template <class V>
+  void Visit(V& v) {
+    v("self_calibration", &self_calibration);
+    v("prepare_magnetometer", &prepare_magnetometer);
+    v("initialise", &initialise);
+    v("rest", &rest);
+    v("preintegration", &preintegration);
+    v("init_magnetometer", &init_magnetometer);
+    v("build_problem", &build_problem);
+    v("solve", &solve);
+    v("detect_disturbances", &detect_disturbances);
+    v("result", &result);
+  }
+};
+
 struct SmootherSummary {
   bool usable = false;
   double initial_cost = 0.0;
@@ -69,6 +100,7 @@ struct SmootherSummary {
   /// Whether the magnetometer was calibrated from the log first, and the evidence
   /// (smoother/self_calibration.h).
   SelfCalibrationReport self_calibration;
+  StageTimes stage_times;  ///< where total_time_s went
 
   /// The summary JSON's keys (data/README.md), written with io::WriteParams.
   template <class V>
@@ -102,6 +134,7 @@ struct SmootherSummary {
     v("mag_delay_estimated", &mag_delay_estimated);
     v("ceres_brief_report", &brief_report);
     v.Section("self_calibration", &self_calibration);
+    v.Section("stage_times", &stage_times);
   }
 };
 
