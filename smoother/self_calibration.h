@@ -16,7 +16,7 @@
 // has too); calib::FitMagnetometerWithUp with the type "auto" then fits hard iron, soft iron,
 // R_imu_mag and the dip (norm and dip residuals, robust loss), falling back to poorer types when
 // the log does not determine the richer ones; the readings are corrected with it before the
-// smoothing proper.
+// smoothing proper, which (like the 6-axis pass) then also estimates the accelerometer bias.
 #ifndef MIMU_SMOOTHER_SELF_CALIBRATION_H_
 #define MIMU_SMOOTHER_SELF_CALIBRATION_H_
 
@@ -43,6 +43,12 @@ struct SelfCalibrationParams {
   /// Uncalibrated when the held-out robust magnitude spread after the other fold's ellipsoid
   /// is at most this fraction of before (default 0.5: a calibration error explains most of it).
   double max_spread_ratio = 0.5;
+  /// For a log found uncalibrated, the accelerometer bias is estimated jointly too (in the
+  /// 6-axis pass and the smoothing), with this zero-mean prior std, m/s² (default 0.1 ≈ 10 mg,
+  /// a MEMS accelerometer's offset before calibration; null: not), unless
+  /// accelerometer.bias_prior_sigma is set. Its bias tilts the up direction of the dip residuals
+  /// and the estimate by |b_a| / g.
+  std::optional<double> acc_bias_prior_sigma = 0.1;
   /// The calibration tool's fit (`mimu params calibrate` magnetometer.*), with one default
   /// changed: the symmetric and full types need the diagonal type's coverage (0.08, not 0.12),
   /// since here the tilt is known at every sample, so the dip residuals constrain A and R_imu_mag
@@ -58,6 +64,7 @@ struct SelfCalibrationParams {
     v.OneOf("mode", SelfCalibrationModeChoices(), &mode);
     v("block_s", &block_s, io::Positive());
     v("max_spread_ratio", &max_spread_ratio, io::OpenClosed(0.0, 1.0));
+    v("acc_bias_prior_sigma", &acc_bias_prior_sigma, io::Positive());
     v.Section("fit", &fit);
   }
 };
@@ -80,7 +87,8 @@ struct SelfCalibrationReport {
   double norm_spread_after = 0.0;  ///< std/mean of the calibrated magnitude (the fit's)
   Vec3 hard_iron_std = Vec3::Zero();
   Vec3 rotation_std_deg = Vec3::Zero();
-  std::string warnings;  ///< the fit's warnings, "; "-separated
+  std::string warnings;             ///< the fit's warnings, "; "-separated
+  bool acc_bias_estimated = false;  ///< acc_bias_prior_sigma applied (the summary's acc_bias)
 
   template <class V>
   void Visit(V& v) {
@@ -99,6 +107,7 @@ struct SelfCalibrationReport {
     v("hard_iron_std", &hard_iron_std);
     v("rotation_std_deg", &rotation_std_deg);
     v("warnings", &warnings);
+    v("acc_bias_estimated", &acc_bias_estimated);
   }
 };
 

@@ -72,6 +72,16 @@ SmootherResult SmoothAsGiven(const ImuLog& log_in, const SmootherParams& p, Stag
   return result;
 }
 
+/// `p` with the accelerometer bias estimated as the self-calibration asks for an uncalibrated
+/// log (unless the caller set its prior).
+SmootherParams WithAccBias(const SmootherParams& p) {
+  SmootherParams q = p;
+  if (!q.accelerometer.bias_prior_sigma) {
+    q.accelerometer.bias_prior_sigma = p.magnetometer.self_calibration.acc_bias_prior_sigma;
+  }
+  return q;
+}
+
 /// The magnetometer self-calibration (smoother/self_calibration.h): fills `report` and, when
 /// the log looks uncalibrated and the fit is not refused, returns the corrected log.
 std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
@@ -87,7 +97,7 @@ std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
   }
   // The tilt at every sample from a 6-axis pass: the heading-only magnetometer of the final
   // solve does not move roll and pitch, so its tilt is this one too.
-  SmootherParams six = p;
+  SmootherParams six = WithAccBias(p);
   six.magnetometer.mode = MagMode::kOff;
   six.compute_covariance = false;
   StageTimes six_times;
@@ -141,7 +151,10 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   StageClock clock;
   const std::optional<ImuLog> corrected = SelfCalibrate(log_in, p, &report);
   clock.Add(&times.self_calibration);
-  SmootherResult result = SmoothAsGiven(corrected ? *corrected : log_in, p, &times);
+  SmootherResult result = corrected ? SmoothAsGiven(*corrected, WithAccBias(p), &times)
+                                    : SmoothAsGiven(log_in, p, &times);
+  report.acc_bias_estimated =
+      corrected.has_value() && WithAccBias(p).accelerometer.bias_prior_sigma.has_value();
   result.summary.self_calibration = std::move(report);
   result.summary.stage_times = times;
   result.summary.total_time_s =

@@ -460,9 +460,10 @@ TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlo
   // magnetometer rotated 1.5° per axis against the IMU; sim/sensors.h), smoothed with the
   // defaults: the held-out test must find it uncalibrated and the full fit (with the tilt from
   // the 6-axis pass) must come close to the simulator's calibration and improve on the readings
-  // as given. Measured when written (seed 1): hard iron within 0.09 µT, R_imu_mag within
-  // 0.29°, max roll/pitch/yaw RMSE 0.46° against 0.70° as given (0.08° with the true
-  // calibration).
+  // as given, and (issue 15, Done when) come within 0.2° of the same log smoothed with the
+  // true calibration. Measured when written (seed 1, accelerometer bias estimated jointly):
+  // hard iron within 0.02 µT, R_imu_mag within 0.19°, max roll/pitch/yaw RMSE 0.22° against
+  // 0.70° as given and 0.08° with the true calibration.
   const sim::SimOutput s = sim::RunScenario("A", 1);
   const SmootherResult r = Smooth(s.imu);
   const SelfCalibrationReport& sc = r.summary.self_calibration;
@@ -486,13 +487,16 @@ TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlo
   EXPECT_EQ(plain.summary.self_calibration.decision, "off");
   EXPECT_LT(worst(r), kGoodDeg);
   EXPECT_LT(worst(r), worst(plain));
+  EXPECT_TRUE(sc.acc_bias_estimated);
+  const ImuLog truly_calibrated = tru.Apply(s.imu);
+  EXPECT_LT(worst(r) - worst(Smooth(truly_calibrated)), 0.2);
   std::printf(
       "raw A: self-calibrated %.3f deg, as given %.3f deg, hard iron error %.3f uT, "
       "rotation error %.3f deg\n",
       worst(r), worst(plain), (sc.hard_iron - tru.mag_hard_iron).norm(),
       sc.q_imu_mag->angularDistance(tru.q_imu_mag) * kRadToDeg);
   // The calibrated log: not needed, and the smoothing is the one without the test.
-  const ImuLog calibrated = tru.Apply(s.imu);
+  const ImuLog& calibrated = truly_calibrated;
   const SmootherResult c = Smooth(calibrated);
   EXPECT_EQ(c.summary.self_calibration.decision, "not needed");
   const SmootherResult c_off = Smooth(calibrated, as_given);
