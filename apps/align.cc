@@ -27,6 +27,7 @@ struct AlignCliOptions {
   bool estimate_drift = false;
   double time_offset_guess_s = 0.0;
   bool guess_given = false;
+  bool strict = false;  ///< --strict: plausibility findings are errors
 };
 
 void Run(const AlignCliOptions& o) {
@@ -64,7 +65,7 @@ void Run(const AlignCliOptions& o) {
     }
     traj = io::ReadTrajectoryCsv(trajectory);
   }
-  ImuLog imu = io::ReadImuAny(o.imu);
+  ImuLog imu = ReadImuChecked(o.imu, o.strict);
   if (!o.calibration.empty()) {
     imu = io::CalibrationFromJson(io::ReadJsonFile(o.calibration), o.calibration).Apply(imu);
   }
@@ -115,6 +116,7 @@ void Register(CLI::App& app) {
   cmd->add_option("--params", o->params,
                   "alignment params JSON (keys of calib::AlignmentParams, read strictly; "
                   "mimu params align lists them)");
+  AddStrictFlag(cmd, &o->strict);
   cmd->callback([o] { Run(*o); });
 }
 

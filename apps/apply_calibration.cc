@@ -16,12 +16,13 @@ struct ApplyOptions {
   std::string input;
   std::string calibration;
   std::string out;
+  bool strict = false;  ///< --strict: plausibility findings are errors
 };
 
 void Run(const ApplyOptions& o) {
   RefuseOverwritingInput(o.input, o.out);
   RefuseOverwritingInput(o.calibration, o.out);
-  const ImuLog raw = io::ReadImuAny(o.input);
+  const ImuLog raw = ReadImuChecked(o.input, o.strict);
   const Calibration c = io::CalibrationFromJson(io::ReadJsonFile(o.calibration), o.calibration);
   io::WriteImuCsv(o.out, c.Apply(raw));
   std::cout << "applied " << o.calibration << " to " << raw.size() << " samples of " << o.input
@@ -35,6 +36,7 @@ void Register(CLI::App& app) {
   cmd->add_option("--input", o->input, "IMU log: imu.csv or a BROAD trial .mat")->required();
   cmd->add_option("--calibration", o->calibration, "calibration JSON")->required();
   cmd->add_option("--out", o->out, "calibrated imu.csv to write")->required();
+  AddStrictFlag(cmd, &o->strict);
   cmd->callback([o] { Run(*o); });
 }
 

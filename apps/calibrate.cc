@@ -26,6 +26,7 @@ struct CalibrateCliOptions {
   bool no_mag = false;
   bool no_acc = false;
   bool gyro_scale = false;
+  bool strict = false;  ///< --strict: plausibility findings are errors
 };
 
 void Run(const CalibrateCliOptions& o) {
@@ -44,7 +45,7 @@ void Run(const CalibrateCliOptions& o) {
   opt.magnetometer = !o.no_mag;
   opt.accelerometer = !o.no_acc;
   opt.gyro_scale = o.gyro_scale;
-  const ImuLog raw = io::ReadImuAny(o.input);
+  const ImuLog raw = ReadImuChecked(o.input, o.strict);
   const calib::CalibrationResult r = calib::CalibrateFromLog(raw, opt, params);
   io::WriteJsonFile(o.out, eval::CalibrationResultToJson(r, params, o.input));
   std::cout << o.input << ": " << raw.size() << " samples\n"
@@ -73,6 +74,7 @@ void Register(CLI::App& app) {
   cmd->add_flag("--no-acc", o->no_acc, "do not estimate the accelerometer bias and scale");
   cmd->add_option("--params", o->params,
                   "calibration params JSON (keys of calib::CalibrateParams, read strictly)");
+  AddStrictFlag(cmd, &o->strict);
   cmd->callback([o] { Run(*o); });
 }
 

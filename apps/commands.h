@@ -9,11 +9,14 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <functional>
+#include <iostream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/error.h"
+#include "core/imu_checks.h"
+#include "core/io/broad_mat.h"
 
 namespace mimu::apps {
 
@@ -32,6 +35,28 @@ inline void RefuseOverwritingInput(const std::string& input, const std::string& 
   if (std::filesystem::exists(out, ec) && std::filesystem::equivalent(input, out, ec)) {
     throw Error(out + ": the output would overwrite the input " + input + "; choose another --out");
   }
+}
+
+/// Reads an IMU log (io::ReadImuAny) and checks it (core/imu_checks.h): each finding is a
+/// "warning: ..." line on stderr, or, with `strict` (the subcommands' --strict), an error.
+inline ImuLog ReadImuChecked(const std::string& path, bool strict) {
+  ImuLog log = io::ReadImuAny(path);
+  const std::vector<std::string> findings = CheckImuLog(log, path);
+  if (strict && !findings.empty()) {
+    throw Error(
+        findings.front() +
+        (findings.size() > 1 ? " (and " + std::to_string(findings.size() - 1) + " more)" : "") +
+        "; refused under --strict");
+  }
+  for (const std::string& f : findings) std::cerr << "warning: " << f << "\n";
+  return log;
+}
+
+/// The --strict flag of every subcommand that reads an IMU log.
+inline void AddStrictFlag(CLI::App* cmd, bool* strict) {
+  cmd->add_flag("--strict", *strict,
+                "refuse the IMU log when a plausibility check fails (unit, gap, saturation) "
+                "instead of warning");
 }
 
 struct CommandRegistrar {

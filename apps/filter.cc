@@ -22,10 +22,11 @@ struct FilterOptions {
   std::string calibration;
   std::string params;
   std::string out;
+  bool strict = false;  ///< --strict: plausibility findings are errors
 };
 
 void Run(const FilterOptions& opt) {
-  ImuLog log = io::ReadImuAny(opt.input);
+  ImuLog log = ReadImuChecked(opt.input, opt.strict);
   nlohmann::json params = nlohmann::json::object();
   if (!opt.params.empty()) params = io::ReadJsonFile(opt.params);
   if (!params.is_object()) throw Error(opt.params + ": filter params must be a JSON object");
@@ -63,6 +64,7 @@ void Register(CLI::App& app) {
   cmd->add_option("--params", opt->params,
                   "filter params JSON (keys per filter; \"preset\" picks a named default set)");
   cmd->add_option("--out", opt->out, "output trajectory CSV")->required();
+  AddStrictFlag(cmd, &opt->strict);
   cmd->callback([opt] { Run(*opt); });
 }
 

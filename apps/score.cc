@@ -29,6 +29,7 @@ struct ScoreCliOptions {
   bool remove_time_offset = false;
   bool aligned = false;
   bool json = false;
+  bool strict = false;  ///< --strict: plausibility findings are errors
 };
 
 void Run(const ScoreCliOptions& opt) {
@@ -42,7 +43,7 @@ void Run(const ScoreCliOptions& opt) {
   }
   ImuLog imu;
   if (!opt.imu.empty()) {
-    imu = io::ReadImuAny(opt.imu);
+    imu = ReadImuChecked(opt.imu, opt.strict);
     if (imu.size() != est.size() ||
         !((imu.t - est.t).cwiseAbs().maxCoeff() <= kSameTimestampTolerance_s)) {
       throw Error(opt.imu + ": --imu must be on the estimate's timestamps (" +
@@ -134,6 +135,7 @@ void Register(CLI::App& app) {
                 "then the constant earth- and sensor-frame rotations that best fit the estimate "
                 "(eval/aligned_scoring.h); reports them. The as-given score is the default");
   cmd->add_flag("--json", opt->json, "print one JSON object instead of a table");
+  AddStrictFlag(cmd, &opt->strict);
   cmd->callback([opt] { Run(*opt); });
 }
 

@@ -15,10 +15,11 @@ namespace {
 
 struct SmoothOptions {
   std::string input, calibration, params, out, summary, covariance;
+  bool strict = false;  ///< --strict: plausibility findings are errors
 };
 
 void Run(const SmoothOptions& o) {
-  ImuLog log = io::ReadImuAny(o.input);
+  ImuLog log = ReadImuChecked(o.input, o.strict);
   if (!o.calibration.empty()) {
     log = io::CalibrationFromJson(io::ReadJsonFile(o.calibration), o.calibration).Apply(log);
   }
@@ -111,6 +112,7 @@ void Register(CLI::App& app) {
   cmd->add_option("--summary", opts->summary, "output summary JSON");
   cmd->add_option("--covariance", opts->covariance,
                   "output per-knot 3x3 orientation covariance CSV (rad², earth frame)");
+  AddStrictFlag(cmd, &opts->strict);
   cmd->callback([opts]() { Run(*opts); });
 }
 

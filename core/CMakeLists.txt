@@ -1,5 +1,6 @@
 add_library(mimu_core
   conventions.cc
+  imu_checks.cc
   types.cc
   io/csv.cc
   io/broad_mat.cc
