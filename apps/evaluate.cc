@@ -21,6 +21,7 @@
 #include "eval/data_paths.h"
 #include "eval/estimators.h"
 #include "eval/paper_tests.h"
+#include "eval/reference_quality.h"
 #include "eval/tables.h"
 
 namespace mimu::apps {
@@ -38,6 +39,7 @@ struct BroadCliOptions {
   std::string dir;
   std::string trials;  // substring filter on trial names
   bool aligned = false;
+  std::string reference = "optical";  // optical | smoother | both
 };
 
 struct PaperCliOptions {
@@ -125,21 +127,66 @@ void RunBroadCommand(const BroadCliOptions& o) {
     trials.push_back(io::ReadBroadMat(path));
   }
   if (trials.empty()) throw Error(dir + ": no BROAD trial matches --trials '" + o.trials + "'");
+  auto estimator = [&params](const std::string& method) {
+    auto it = params.find(method);
+    return eval::MakeEstimator(method, it == params.end() ? nlohmann::json::object() : it->second);
+  };
   std::vector<eval::BroadRunResult> runs;
   for (const auto& method : o.m.methods) {
-    auto it = params.find(method);
-    const eval::LogEstimator est =
-        eval::MakeEstimator(method, it == params.end() ? nlohmann::json::object() : it->second);
+    const eval::LogEstimator est = estimator(method);
     eval::BroadRunOptions ro;
     ro.aligned = o.aligned;
     runs.push_back(eval::RunBroadTrials(
         trials, method, [&est](const io::BroadTrial& t) { return est(t.imu); }, ro));
   }
-  std::cout << "BROAD: " << trials.size() << " trial(s) in " << dir
-            << "; RMSE in deg over movement == 1, estimates scored as given (no time shift, no "
-               "heading offset removed)\n"
-            << "Data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, 2021, CC BY 4.0\n\n"
-            << eval::FormatBroadComparison(runs) << "\n";
+  // Reference quality: the filters once more, against the smoother's estimate of each trial.
+  std::vector<eval::BroadRunResult> optical_filters, smoother_filters;
+  if (o.reference != "optical") {
+    const eval::LogEstimator smooth = estimator("smoother");
+    std::vector<io::BroadTrial> against_smoother;
+    for (const io::BroadTrial& t : trials) {
+      against_smoother.push_back(eval::WithSmootherReference(t, smooth(t.imu)));
+    }
+    for (size_t m = 0; m < o.m.methods.size(); ++m) {
+      if (o.m.methods[m] == "smoother") continue;
+      const eval::LogEstimator est = estimator(o.m.methods[m]);
+      optical_filters.push_back(runs[m]);
+      smoother_filters.push_back(
+          eval::RunBroadTrials(against_smoother, o.m.methods[m],
+                               [&est](const io::BroadTrial& t) { return est(t.imu); }, {}));
+    }
+    if (optical_filters.size() < 2) {
+      throw Error("--reference " + o.reference + ": needs at least two filters in --methods");
+    }
+  }
+  if (o.reference == "smoother") {
+    std::cout << "Filters scored against the smoother's estimate (movement phase, as given):\n\n"
+              << eval::FormatBroadComparison(smoother_filters) << "\n";
+  } else {
+    std::cout << "BROAD: " << trials.size() << " trial(s) in " << dir
+              << "; RMSE in deg over movement == 1, estimates scored as given (no time shift, no "
+                 "heading offset removed)\n"
+              << "Data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, 2021, CC BY 4.0\n\n"
+              << eval::FormatBroadComparison(runs) << "\n";
+  }
+  if (o.reference == "both") {
+    std::cout << "Filters scored against the smoother's estimate (movement phase, as given):\n\n"
+              << eval::FormatBroadComparison(smoother_filters) << "\n";
+  }
+  if (o.reference != "optical") {
+    std::cout << "Reference quality: per trial, Spearman's rho of the filters' total RMSE "
+                 "against the optical reference (as given) and against the smoother, and the "
+                 "mean absolute difference of the two RMSEs:\n\n"
+              << eval::FormatReferenceQuality(
+                     eval::CompareReferences(optical_filters, smoother_filters, false))
+              << "\n";
+    if (o.aligned) {
+      std::cout << "The same with the optical reference aligned:\n\n"
+                << eval::FormatReferenceQuality(
+                       eval::CompareReferences(optical_filters, smoother_filters, true))
+                << "\n";
+    }
+  }
   if (o.aligned) {
     std::cout << "Aligned (the IMU's lag behind the reference from the gyro, then the constant "
                  "earth- and sensor-frame rotations that best fit each estimate, removed; not "
@@ -159,6 +206,14 @@ void RunBroadCommand(const BroadCliOptions& o) {
       auto it = params.find(run.method);
       r["params"] = it == params.end() ? nlohmann::json::object() : it->second;
       j["runs"].push_back(std::move(r));
+    }
+    if (o.reference != "optical") {
+      j["reference_quality"] =
+          eval::ToJson(eval::CompareReferences(optical_filters, smoother_filters, false));
+      if (o.aligned) {
+        j["reference_quality_aligned"] =
+            eval::ToJson(eval::CompareReferences(optical_filters, smoother_filters, true));
+      }
     }
     io::WriteJsonFile(o.m.json_out, j);
     std::cout << "wrote " << o.m.json_out << "\n";
@@ -217,6 +272,11 @@ void Register(CLI::App& app) {
   b->add_flag("--aligned", broad->aligned,
               "also score aligned: the reference's lag (from the gyro) and the constant earth- and "
               "sensor-frame rotations removed (eval/aligned_scoring.h), beside the as-given table");
+  b->add_option("--reference", broad->reference,
+                "what the filters are scored against: the optical reference, the smoother's "
+                "estimate, or both, with the rank agreement of the two (reference quality)")
+      ->check(CLI::IsMember({"optical", "smoother", "both"}))
+      ->capture_default_str();
   AddMethodOptions(b, &broad->m);
   b->callback([broad] { RunBroadCommand(*broad); });
 

@@ -14,6 +14,7 @@ add_library(mimu_eval
   alignment_scoring.cc
   alignment_json.cc
   aligned_scoring.cc
+  reference_quality.cc
 )
 target_include_directories(mimu_eval PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mimu_eval PUBLIC mimu_core mimu_calib mimu_filters mimu_smoother mimu_sim)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -128,6 +129,30 @@ TEST_F(EvalCliTest, EvaluateBroadOnOneTrial) {
   EXPECT_EQ(j["runs"][0]["method"], "iecf");
   EXPECT_EQ(j["runs"][0]["trials"].size(), 1u);
   EXPECT_GT(j["runs"][0]["mean"]["total_rmse_deg"].get<double>(), 0.0);
+}
+
+TEST_F(EvalCliTest, EvaluateBroadReferenceQualityOnOneTrial) {
+  constexpr char kTrial[] = "07_undisturbed_fast_rotation_B";
+  MIMU_SKIP_WITHOUT_BROAD(kTrial);
+  const RunResult r = RunMimu(dir_, "evaluate broad --dir '" + mimu::testing::BroadDir() +
+                                        "' --trials 07_ --methods iecf,ekf,mahony --reference "
+                                        "both --json '" +
+                                        dir_ + "/q.json'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("Reference quality"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("against the smoother's estimate"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir_ + "/q.json"));
+  ASSERT_EQ(j["reference_quality"].size(), 1u);
+  const nlohmann::json& q = j["reference_quality"][0];
+  EXPECT_EQ(q["trial"], kTrial);
+  EXPECT_LE(std::abs(q["spearman_rho"].get<double>()), 1.0);
+  EXPECT_GT(q["mean_abs_diff_deg"].get<double>(), 0.0);
+  EXPECT_TRUE(q["methods"].contains("mahony"));
+  // One filter cannot be ranked.
+  const RunResult one = RunMimu(dir_, "evaluate broad --dir '" + mimu::testing::BroadDir() +
+                                          "' --trials 07_ --methods ekf --reference smoother");
+  EXPECT_NE(one.code, 0);
+  EXPECT_NE(one.err.find("at least two filters"), std::string::npos) << one.err;
 }
 
 TEST_F(EvalCliTest, BadArgumentsAreOneLineErrors) {

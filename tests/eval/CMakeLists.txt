@@ -6,4 +6,5 @@ mimu_add_test(eval_tests
     tables_test.cc
     paper_tests_test.cc
     filter_config_test.cc
+    reference_quality_test.cc
   LIBS mimu_eval)

@@ -1,0 +1,51 @@
+// Reference quality (issue 16's first slice): does scoring the online filters against the
+// smoother's output rank them as scoring against the optical reference does? Per BROAD trial,
+// each filter's total RMSE against the optical reference (as given, or aligned) and against
+// the smoother's estimate over the same movement samples; Spearman's rank correlation of the
+// two lists and the mean absolute difference of the RMSEs.
+#ifndef MIMU_EVAL_REFERENCE_QUALITY_H_
+#define MIMU_EVAL_REFERENCE_QUALITY_H_
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/io/broad_mat.h"
+#include "core/types.h"
+#include "eval/broad_runner.h"
+
+namespace mimu::eval {
+
+/// Spearman's ρ of two equally long lists: Pearson's correlation of their ranks, ties given
+/// their mean rank. NaN for fewer than two values or when a list is constant. Throws
+/// mimu::Error when the sizes differ.
+double SpearmanRho(const std::vector<double>& a, const std::vector<double>& b);
+
+/// `trial` with its reference replaced by `smoothed` (the movement mask kept), so that
+/// ScoreBroadTrial scores an estimate against the smoother over the same samples. Throws
+/// mimu::Error when `smoothed` is not on the trial's IMU timestamps.
+io::BroadTrial WithSmootherReference(const io::BroadTrial& trial, const Trajectory& smoothed);
+
+struct ReferenceQualityRow {
+  std::string trial;
+  std::vector<std::string> methods;   ///< the filters, in the order of the RMSEs
+  std::vector<double> rmse_optical;   ///< total RMSE against the optical reference, deg
+  std::vector<double> rmse_smoother;  ///< total RMSE against the smoother's estimate, deg
+  double spearman_rho = 0.0;          ///< of the two lists
+  double mean_abs_diff_deg = 0.0;     ///< mean |rmse_optical − rmse_smoother|
+};
+
+/// One row per trial from runs scored against the optical reference (`optical`, aligned
+/// figures when `aligned`) and the same methods scored against the smoother (`smoother`,
+/// as given). The runs must hold the same trials in the same order.
+std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunResult>& optical,
+                                                   const std::vector<BroadRunResult>& smoother,
+                                                   bool aligned);
+
+/// A text table: trial, ρ, mean |Δ| and each method's two RMSEs; then the means of ρ and |Δ|.
+std::string FormatReferenceQuality(const std::vector<ReferenceQualityRow>& rows);
+nlohmann::json ToJson(const std::vector<ReferenceQualityRow>& rows);
+
+}  // namespace mimu::eval
+
+#endif  // MIMU_EVAL_REFERENCE_QUALITY_H_
