@@ -43,7 +43,16 @@ void Run(const FilterOptions& opt) {
       if (!ref.contains("dip_deg") && calib.dip_deg != 0.0) ref["dip_deg"] = calib.dip_deg;
     }
   }
-  const Trajectory traj = filters::RunFilter(eval::FilterConfigFromJson(opt.method, params), log);
+  // The params' errors name the --params file (the reader's own label names only the filter).
+  const filters::FilterConfig config = [&] {
+    try {
+      return eval::FilterConfigFromJson(opt.method, params);
+    } catch (const Error& e) {
+      if (opt.params.empty()) throw;
+      throw Error(opt.params + ": " + e.what());
+    }
+  }();
+  const Trajectory traj = filters::RunFilter(config, log);
   io::WriteTrajectoryCsv(opt.out, traj);
   const VecX& rejected = *traj.extra.Find("mag_rejected");
   std::cout << opt.method << ": " << traj.size() << " samples, magnetometer rejected in "

@@ -162,6 +162,10 @@ ImuLog ReadImuVariables(mat_t* mat, const std::string& path, double* rate_hz) {
 
 MatPtr OpenMat(const std::string& path) {
   if (!std::filesystem::exists(path)) throw Error(path + ": file does not exist");
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) == 0) {
+    throw Error(path + ": file is empty (not a MATLAB .mat file)");
+  }
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw Error(path + ": not a readable MATLAB .mat file");
   return mat;

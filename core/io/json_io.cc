@@ -2,6 +2,7 @@
 // data/README.md). Every error names the source (file or caller-given label) and the key.
 #include "core/io/json_io.h"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -145,6 +146,18 @@ void CheckFormatVersion(const Json& j, const std::string& source) {
   }
 }
 
+/// A correction matrix read from a calibration must be usable as one: all entries finite (JSON
+/// number overflow such as 1e999 parses to inf) and invertible, since a singular matrix maps
+/// every reading onto a plane or a line and the calibration could not be undone.
+void CheckInvertible(const Mat3& m, const std::string& source, const char* key) {
+  if (!m.allFinite()) KeyError(source, key, "matrix has a non-finite entry: " + ToJson(m).dump());
+  const Eigen::JacobiSVD<Mat3> svd(m);
+  const Vec3& s = svd.singularValues();  // descending
+  if (!(s[0] > 0.0) || !(s[2] > 1e-9 * s[0])) {
+    KeyError(source, key, "matrix is singular (not invertible): " + ToJson(m).dump());
+  }
+}
+
 }  // namespace
 
 Calibration CalibrationFromJson(const Json& j, const std::string& source) {
@@ -178,16 +191,19 @@ Calibration CalibrationFromJson(const Json& j, const std::string& source) {
     const std::string s = source + ": gyroscope";
     JsonGet(*g, "bias_rad_s", &c.gyr_bias, s);
     JsonGet(*g, "scale", &c.gyr_scale, s);
+    CheckInvertible(c.gyr_scale, s, "scale");
   }
   if (a) {
     const std::string s = source + ": accelerometer";
     JsonGet(*a, "bias", &c.acc_bias, s);
     JsonGet(*a, "scale", &c.acc_scale, s);
+    CheckInvertible(c.acc_scale, s, "scale");
   }
   if (m) {
     const std::string s = source + ": magnetometer";
     JsonGet(*m, "hard_iron", &c.mag_hard_iron, s);
     JsonGet(*m, "soft_iron", &c.mag_soft_iron, s);
+    CheckInvertible(c.mag_soft_iron, s, "soft_iron");
     JsonGetQuat(*m, "rotation_to_imu_wxyz", &c.q_imu_mag, s);
     JsonGet(*m, "field_magnitude", &c.field_magnitude, s);
     JsonGet(*m, "dip_deg", &c.dip_deg, s);
@@ -253,6 +269,9 @@ Json ReadJsonFile(const std::string& path) {
     }
     throw Error(path + ":" + std::to_string(line) + ":" + std::to_string(col) +
                 ": invalid JSON: " + e.what());
+  } catch (const Json::exception& e) {
+    // Errors without a position, such as a number too large for a double (1e999).
+    throw Error(path + ": invalid JSON: " + e.what());
   }
 }
 
