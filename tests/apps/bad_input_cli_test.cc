@@ -146,6 +146,7 @@ void BadInputCliTest::WriteBadFiles() {
   ASSERT_GT(truth.size(), 100u);
   ASSERT_EQ(SplitCommas(truth[0]).at(1), "qw");
   ASSERT_GT(mocap.size(), 100u);
+  ASSERT_EQ(mocap[0].rfind("t,qw,qx,qy,qz,m0_x,m0_y,m0_z,m1_x", 0), 0u);
 
   // IMU CSV, one defect each.
   Write("imu_empty.csv", "");
@@ -219,6 +220,9 @@ void BadInputCliTest::WriteBadFiles() {
   Write("mocap_not_unit.csv", Text(SetCell(mocap, 7, 1, "2")));
   Write("mocap_nonnum.csv", Text(SetCell(mocap, 3, 0, "0.0.1")));
   Write("mocap_header_only.csv", mocap[0] + "\n");
+  Write("mocap_marker_hole.csv",
+        Text(DropColumn(DropColumn(DropColumn(mocap, "m0_x"), "m0_y"), "m0_z")));
+  Write("mocap_marker_inf.csv", Text(SetCell(mocap, 12, 6, "inf")));
 
   // Calibration JSON.
   Write("cal_not_json.json", "gyroscope: {bias_rad_s: [0, 0, 0]}\n");
@@ -334,6 +338,9 @@ TEST_F(BadInputCliTest, MocapCsvRefusedByAlign) {
       {"mocap_not_unit.csv", "mocap_not_unit.csv:8:2: quaternion is not unit"},
       {"mocap_nonnum.csv", "mocap_nonnum.csv:4:1: field 't' is not a number: '0.0.1'"},
       {"mocap_header_only.csv", "mocap_header_only.csv: no data rows after the header"},
+      {"mocap_marker_hole.csv",
+       "mocap_marker_hole.csv: missing required column 'm0_x' (markers must be m0..m3"},
+      {"mocap_marker_inf.csv", "mocap_marker_inf.csv:13:7: 'm0_y' is infinite"},
   };
   std::vector<ErrorCase> cases;
   for (const auto& [file, expect] : defects) {
