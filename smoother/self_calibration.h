@@ -71,8 +71,10 @@ struct SelfCalibrationParams {
 
 /// The decision and its evidence (the summary JSON's "self_calibration").
 struct SelfCalibrationReport {
-  /// "off" (mode off or no magnetometer), "not needed", "applied", or "refused" (uncalibrated,
-  /// but the fit was refused: the readings are used as given; `reason` says why).
+  /// "off" (mode off or no magnetometer), "not needed", "not tested" (the held-out test could
+  /// not be made: a log shorter than two blocks, or no ellipsoid fits a fold; `reason` says
+  /// which), "applied", or "refused" (uncalibrated, but the fit was refused: the readings are
+  /// used as given; `reason` says why).
   std::string decision = "off";
   std::string reason;
   double spread_before = 0.0;  ///< held-out robust magnitude spread, readings as given

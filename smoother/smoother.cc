@@ -92,7 +92,8 @@ std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
     return std::nullopt;
   }
   if (!LooksUncalibrated(log, m.self_calibration, report)) {
-    report->decision = "not needed";
+    // No spread measured: the log is too short for two folds, or no ellipsoid fits a fold.
+    report->decision = report->spread_before > 0.0 ? "not needed" : "not tested";
     return std::nullopt;
   }
   // The tilt at every sample from a 6-axis pass: the heading-only magnetometer of the final

@@ -505,6 +505,11 @@ TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlo
     max_diff = std::max(max_diff, c.trajectory.q(k).angularDistance(c_off.trajectory.q(k)));
   }
   EXPECT_EQ(max_diff, 0.0);
+  // A raw log within one block of the held-out test (8 s < 10 s): not tested, and said why.
+  const sim::SimOutput short_raw = sim::RunScenario("A", 1, nlohmann::json::object(), 8.0);
+  const SelfCalibrationReport st = Smooth(short_raw.imu).summary.self_calibration;
+  EXPECT_EQ(st.decision, "not tested");
+  EXPECT_NE(st.reason.find("too short"), std::string::npos) << st.reason;
 }
 
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
