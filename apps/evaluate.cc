@@ -131,21 +131,33 @@ void RunBroadCommand(const BroadCliOptions& o) {
     auto it = params.find(method);
     return eval::MakeEstimator(method, it == params.end() ? nlohmann::json::object() : it->second);
   };
+  // Reference quality needs the smoother's estimate of each trial as a second reference: kept
+  // from the smoother's own run when it is among the methods, else smoothed once here.
+  const bool quality = o.reference != "optical";
+  std::vector<io::BroadTrial> against_smoother;
   std::vector<eval::BroadRunResult> runs;
   for (const auto& method : o.m.methods) {
     const eval::LogEstimator est = estimator(method);
+    const bool keep = quality && method == "smoother";
     eval::BroadRunOptions ro;
     ro.aligned = o.aligned;
     runs.push_back(eval::RunBroadTrials(
-        trials, method, [&est](const io::BroadTrial& t) { return est(t.imu); }, ro));
+        trials, method,
+        [&](const io::BroadTrial& t) {
+          Trajectory e = est(t.imu);
+          if (keep) against_smoother.push_back(eval::WithSmootherReference(t, e));
+          return e;
+        },
+        ro));
   }
-  // Reference quality: the filters once more, against the smoother's estimate of each trial.
+  // The filters once more, scored against the smoother (a filter pass costs milliseconds).
   std::vector<eval::BroadRunResult> optical_filters, smoother_filters;
-  if (o.reference != "optical") {
-    const eval::LogEstimator smooth = estimator("smoother");
-    std::vector<io::BroadTrial> against_smoother;
-    for (const io::BroadTrial& t : trials) {
-      against_smoother.push_back(eval::WithSmootherReference(t, smooth(t.imu)));
+  if (quality) {
+    if (against_smoother.empty()) {
+      const eval::LogEstimator smooth = estimator("smoother");
+      for (const io::BroadTrial& t : trials) {
+        against_smoother.push_back(eval::WithSmootherReference(t, smooth(t.imu)));
+      }
     }
     for (size_t m = 0; m < o.m.methods.size(); ++m) {
       if (o.m.methods[m] == "smoother") continue;
@@ -159,21 +171,16 @@ void RunBroadCommand(const BroadCliOptions& o) {
       throw Error("--reference " + o.reference + ": needs at least two filters in --methods");
     }
   }
-  if (o.reference == "smoother") {
-    std::cout << "Filters scored against the smoother's estimate (movement phase, as given):\n\n"
-              << eval::FormatBroadComparison(smoother_filters) << "\n";
-  } else {
-    std::cout << "BROAD: " << trials.size() << " trial(s) in " << dir
-              << "; RMSE in deg over movement == 1, estimates scored as given (no time shift, no "
-                 "heading offset removed)\n"
-              << "Data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, 2021, CC BY 4.0\n\n"
-              << eval::FormatBroadComparison(runs) << "\n";
-  }
-  if (o.reference == "both") {
+  std::cout << "BROAD: " << trials.size() << " trial(s) in " << dir
+            << "; RMSE in deg over movement == 1, estimates scored as given (no time shift, no "
+               "heading offset removed)\n"
+            << "Data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, 2021, CC BY 4.0\n\n";
+  if (o.reference != "smoother") std::cout << eval::FormatBroadComparison(runs) << "\n";
+  if (quality) {
     std::cout << "Filters scored against the smoother's estimate (movement phase, as given):\n\n"
               << eval::FormatBroadComparison(smoother_filters) << "\n";
   }
-  if (o.reference != "optical") {
+  if (quality) {
     std::cout << "Reference quality: per trial, Spearman's rho of the filters' total RMSE "
                  "against the optical reference (as given) and against the smoother, and the "
                  "mean absolute difference of the two RMSEs:\n\n"
@@ -207,7 +214,7 @@ void RunBroadCommand(const BroadCliOptions& o) {
       r["params"] = it == params.end() ? nlohmann::json::object() : it->second;
       j["runs"].push_back(std::move(r));
     }
-    if (o.reference != "optical") {
+    if (quality) {
       j["reference_quality"] =
           eval::ToJson(eval::CompareReferences(optical_filters, smoother_filters, false));
       if (o.aligned) {

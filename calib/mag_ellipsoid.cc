@@ -643,24 +643,7 @@ MagFit FitOneType(const ImuLog& raw, MagFitType type, const MagFitParams& p,
   return fit;
 }
 
-}  // namespace
-
-namespace {
-MagFit FitMagnetometerImpl(const ImuLog& raw, MagFitType type, const MagFitParams& p,
-                           const std::vector<Vec3>* up);
-}  // namespace
-
-MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
-  return FitMagnetometerImpl(raw, type, p, nullptr);
-}
-
-MagFit FitMagnetometerWithUp(const ImuLog& raw, const std::vector<Vec3>& up, MagFitType type,
-                             const MagFitParams& p) {
-  return FitMagnetometerImpl(raw, type, p, &up);
-}
-
-namespace {
-
+/// FitMagnetometer and FitMagnetometerWithUp (`up` null: the accelerometer's still samples).
 MagFit FitMagnetometerImpl(const ImuLog& raw, MagFitType type, const MagFitParams& p,
                            const std::vector<Vec3>* up) {
   io::CheckParams(p, "magnetometer fit params");
@@ -692,5 +675,14 @@ MagFit FitMagnetometerImpl(const ImuLog& raw, MagFitType type, const MagFitParam
 }
 
 }  // namespace
+
+MagFit FitMagnetometer(const ImuLog& raw, MagFitType type, const MagFitParams& p) {
+  return FitMagnetometerImpl(raw, type, p, nullptr);
+}
+
+MagFit FitMagnetometerWithUp(const ImuLog& raw, const std::vector<Vec3>& up, MagFitType type,
+                             const MagFitParams& p) {
+  return FitMagnetometerImpl(raw, type, p, &up);
+}
 
 }  // namespace mimu::calib

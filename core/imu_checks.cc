@@ -17,13 +17,6 @@ std::string Num(double v, int precision = 3) {
   return s.str();
 }
 
-/// The q-quantile of `x` (nearest rank), x non-empty.
-double Quantile(std::vector<double> x, double q) {
-  const size_t k = static_cast<size_t>(q * (x.size() - 1));
-  std::nth_element(x.begin(), x.begin() + k, x.end());
-  return x[k];
-}
-
 std::vector<double> RowNorms(const MatX3& m) {
   std::vector<double> n(m.rows());
   for (Eigen::Index i = 0; i < m.rows(); ++i) n[i] = m.row(i).norm();

@@ -177,4 +177,12 @@ double Median(std::vector<double> x) {
   return x[m];
 }
 
+double Quantile(std::vector<double> x, double q) {
+  CHECK(!x.empty()) << "Quantile of no values";
+  CHECK(q >= 0.0 && q <= 1.0) << "Quantile " << q;
+  const size_t k = static_cast<size_t>(q * static_cast<double>(x.size() - 1));
+  std::nth_element(x.begin(), x.begin() + k, x.end());
+  return x[k];
+}
+
 }  // namespace mimu

@@ -103,9 +103,6 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
 /// (HeadingOnlyJacobian: roll and pitch never see the magnetometer).
 enum class FieldAction { kAllAxes, kHeadingOnly };
 
-/// The full field vector of knot i, with the soft iron outside compensated segments and the
-/// knot's own hard iron (a compensated segment's knots with their segment's: with the global
-/// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
 /// The magnetometer residuals' Cauchy loss, made on first use and shared by all of them, as the
 /// velocity priors' Huber loss is (the problem takes it over with its first residual).
 class SharedCauchy {
@@ -121,6 +118,9 @@ class SharedCauchy {
   ceres::LossFunction* loss_ = nullptr;
 };
 
+/// The full field vector of knot i, with the soft iron outside compensated segments and the
+/// knot's own hard iron (a compensated segment's knots with their segment's: with the global
+/// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
 void AddFullVector(Context* c, int i, double info, FieldAction action, SharedCauchy* cauchy,
                    ceres::Problem* problem) {
   State& st = c->st;

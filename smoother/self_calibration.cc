@@ -46,6 +46,7 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
     fold[b % 2].insert(fold[b % 2].end(), blocks[b].begin(), blocks[b].end());
   }
   if (fold[0].size() < 10 || fold[1].size() < 10) {
+    report->decision = "not tested";
     report->reason = "the log is too short for the held-out test (two blocks of " +
                      std::to_string(p.block_s) + " s)";
     return false;
@@ -59,6 +60,7 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
     Mat3 A;
     double F = 0.0;
     if (!calib::FitEllipsoidAlgebraic(Strided(fold[1 - f], kMaxFoldPoints), &b, &A, &F)) {
+      report->decision = "not tested";
       report->reason = "no ellipsoid fits the readings of one fold";
       return false;
     }
@@ -79,6 +81,7 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
   report->spread_before = Median(before);
   report->spread_after = Median(after);
   if (report->spread_after <= p.max_spread_ratio * report->spread_before) return true;
+  report->decision = "not needed";
   report->reason =
       "an ellipsoid fitted on half of the log does not explain the other half's "
       "magnitude spread";

@@ -114,7 +114,8 @@ struct SelfCalibrationReport {
 };
 
 /// The held-out test alone: sets spread_before, spread_after; returns true when the log looks
-/// uncalibrated. False (with `reason`) also when no ellipsoid fits a fold.
+/// uncalibrated, else false with `decision` ("not needed", or "not tested" when the test cannot
+/// be made) and `reason` set.
 bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
                        SelfCalibrationReport* report);
 

@@ -91,11 +91,7 @@ std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
       !log.has_mag()) {
     return std::nullopt;
   }
-  if (!LooksUncalibrated(log, m.self_calibration, report)) {
-    // No spread measured: the log is too short for two folds, or no ellipsoid fits a fold.
-    report->decision = report->spread_before > 0.0 ? "not needed" : "not tested";
-    return std::nullopt;
-  }
+  if (!LooksUncalibrated(log, m.self_calibration, report)) return std::nullopt;
   // The tilt at every sample from a 6-axis pass: the heading-only magnetometer of the final
   // solve does not move roll and pitch, so its tilt is this one too.
   SmootherParams six = WithAccBias(p);
@@ -114,6 +110,7 @@ std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
     return std::nullopt;
   }
   report->decision = "applied";
+  report->acc_bias_estimated = six.accelerometer.bias_prior_sigma.has_value();
   report->reason =
       "an ellipsoid fitted on half of the log explains the other half's magnitude "
       "spread";
@@ -154,8 +151,6 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   clock.Add(&times.self_calibration);
   SmootherResult result = corrected ? SmoothAsGiven(*corrected, WithAccBias(p), &times)
                                     : SmoothAsGiven(log_in, p, &times);
-  report.acc_bias_estimated =
-      corrected.has_value() && WithAccBias(p).accelerometer.bias_prior_sigma.has_value();
   result.summary.self_calibration = std::move(report);
   result.summary.stage_times = times;
   result.summary.total_time_s =

@@ -308,14 +308,11 @@ void LogDetectorStatistics(const Context& c, const KnotField& kf, double heading
     dd.push_back(std::abs(kf.dip[i] - c.dip_ref) * kRadToDeg);
     dh.push_back(std::abs(WrapAngle(kf.heading[i] - heading_ref)) * kRadToDeg);
   }
-  auto pct = [](std::vector<double> x, double q) {
-    std::sort(x.begin(), x.end());
-    return x[static_cast<size_t>(q * (x.size() - 1))];
-  };
   LOG(INFO) << "F_ref " << c.F_ref << " dip_ref " << c.dip_ref * kRadToDeg << " head_ref "
-            << heading_ref * kRadToDeg << " | norm dev p50 " << pct(dn, 0.5) << " p90 "
-            << pct(dn, 0.9) << " | dip dev p50 " << pct(dd, 0.5) << " p90 " << pct(dd, 0.9)
-            << " | head dev p50 " << pct(dh, 0.5) << " p90 " << pct(dh, 0.9);
+            << heading_ref * kRadToDeg << " | norm dev p50 " << Quantile(dn, 0.5) << " p90 "
+            << Quantile(dn, 0.9) << " | dip dev p50 " << Quantile(dd, 0.5) << " p90 "
+            << Quantile(dd, 0.9) << " | head dev p50 " << Quantile(dh, 0.5) << " p90 "
+            << Quantile(dh, 0.9);
 }
 
 }  // namespace
