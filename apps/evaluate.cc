@@ -151,7 +151,7 @@ void RunBroadCommand(const BroadCliOptions& o) {
         ro));
   }
   // The filters once more, scored against the smoother (a filter pass costs milliseconds).
-  std::vector<eval::BroadRunResult> optical_filters, smoother_filters;
+  std::vector<eval::BroadRunResult> optical_filters, smoother_filters, aligned_optical_filters;
   if (quality) {
     if (against_smoother.empty()) {
       const eval::LogEstimator smooth = estimator("smoother");
@@ -169,6 +169,21 @@ void RunBroadCommand(const BroadCliOptions& o) {
     }
     if (optical_filters.size() < 2) {
       throw Error("--reference " + o.reference + ": needs at least two filters in --methods");
+    }
+    // Aligned: the optical reference carried into the IMU's earth frame once per trial by the
+    // toolkit's mocap alignment, and the filters scored against it as given.
+    if (o.aligned) {
+      std::vector<io::BroadTrial> aligned_trials;
+      for (const io::BroadTrial& t : trials) {
+        aligned_trials.push_back(eval::WithAlignedOpticalReference(t));
+      }
+      for (size_t m = 0; m < o.m.methods.size(); ++m) {
+        if (o.m.methods[m] == "smoother") continue;
+        const eval::LogEstimator est = estimator(o.m.methods[m]);
+        aligned_optical_filters.push_back(
+            eval::RunBroadTrials(aligned_trials, o.m.methods[m],
+                                 [&est](const io::BroadTrial& t) { return est(t.imu); }, {}));
+      }
     }
   }
   std::cout << "BROAD: " << trials.size() << " trial(s) in " << dir
@@ -188,9 +203,12 @@ void RunBroadCommand(const BroadCliOptions& o) {
                      eval::CompareReferences(optical_filters, smoother_filters, false))
               << "\n";
     if (o.aligned) {
-      std::cout << "The same with the optical reference aligned:\n\n"
+      std::cout << "The same with the optical reference aligned into the IMU's earth frame by "
+                   "the toolkit's mocap alignment (cluster-to-IMU rotation and lag from the gyro, "
+                   "world tilt from the accelerometer, heading from the magnetometer; one "
+                   "alignment per trial, the filters scored as given):\n\n"
                 << eval::FormatReferenceQuality(
-                       eval::CompareReferences(optical_filters, smoother_filters, true))
+                       eval::CompareReferences(aligned_optical_filters, smoother_filters, false))
                 << "\n";
     }
   }
@@ -219,7 +237,7 @@ void RunBroadCommand(const BroadCliOptions& o) {
           eval::ToJson(eval::CompareReferences(optical_filters, smoother_filters, false));
       if (o.aligned) {
         j["reference_quality_aligned"] =
-            eval::ToJson(eval::CompareReferences(optical_filters, smoother_filters, true));
+            eval::ToJson(eval::CompareReferences(aligned_optical_filters, smoother_filters, false));
       }
     }
     io::WriteJsonFile(o.m.json_out, j);

@@ -64,6 +64,23 @@ io::BroadTrial WithSmootherReference(const io::BroadTrial& trial, const Trajecto
   return t;
 }
 
+io::BroadTrial WithAlignedOpticalReference(const io::BroadTrial& trial,
+                                           calib::AlignmentResult* alignment) {
+  MocapLog optical;
+  optical.t = trial.reference.t;
+  optical.q_wxyz = trial.reference.q_wxyz;
+  calib::AlignmentResult r;
+  try {
+    r = calib::AlignMocap(trial.imu, optical);
+  } catch (const Error& e) {
+    throw Error(trial.name + ": aligning the optical reference: " + e.what());
+  }
+  io::BroadTrial t = trial;
+  t.reference.q_wxyz = r.reference.q_wxyz;
+  if (alignment) *alignment = std::move(r);
+  return t;
+}
+
 std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunResult>& optical,
                                                    const std::vector<BroadRunResult>& smoother,
                                                    bool aligned) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/alignment.h"
 #include "core/io/broad_mat.h"
 #include "core/types.h"
 #include "eval/broad_runner.h"
@@ -25,6 +26,16 @@ double SpearmanRho(const std::vector<double>& a, const std::vector<double>& b);
 /// ScoreBroadTrial scores an estimate against the smoother over the same samples. Throws
 /// mimu::Error when `smoothed` is not on the trial's IMU timestamps.
 io::BroadTrial WithSmootherReference(const io::BroadTrial& trial, const Trajectory& smoothed);
+
+/// `trial` with its optical reference carried into the IMU's earth frame by the toolkit's own
+/// mocap alignment (calib::AlignMocap with default params, the optical orientation taken as the
+/// marker cluster's): the cluster-to-IMU rotation and the time offset from the gyro, the
+/// optical world's tilt from the accelerometer and its heading from the magnetometer's clean
+/// samples. One constant rotation per frame and one lag per trial, whatever the estimate; the
+/// movement mask kept. `alignment` (optional) receives the fit. Throws mimu::Error naming the
+/// trial when the alignment refuses.
+io::BroadTrial WithAlignedOpticalReference(const io::BroadTrial& trial,
+                                           calib::AlignmentResult* alignment = nullptr);
 
 struct ReferenceQualityRow {
   std::string trial;

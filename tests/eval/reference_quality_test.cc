@@ -6,7 +6,9 @@
 
 #include <cmath>
 
+#include "core/conventions.h"
 #include "core/error.h"
+#include "sim/scenarios.h"
 
 namespace mimu::eval {
 namespace {
@@ -68,6 +70,42 @@ TEST(WithSmootherReferenceTest, KeepsTheMovementMaskAndChecksTheLength) {
   EXPECT_EQ(s.reference.q_wxyz(2, 1), 1.0);
   smoothed.Resize(3);
   EXPECT_THROW(WithSmootherReference(trial, smoothed), Error);
+}
+
+// The simulator's alignment log (rotation about every axis, rest at both ends, clean field) as
+// a BROAD trial whose "optical" reference is the truth seen from another world and another
+// cluster: K_w ⊗ q_true ⊗ K_s with known constant rotations. The alignment must carry it back
+// onto the truth (the world from the IMU's own gravity and field), whatever K_w and K_s are.
+TEST(WithAlignedOpticalReferenceTest, RemovesTheOpticalWorldAndClusterRotations) {
+  const sim::SimOutput out = sim::RunScenario(sim::Scenario::kAlignment, 3);
+  io::BroadTrial trial;
+  trial.name = "sim_alignment";
+  trial.imu = out.true_calibration.Apply(out.imu);
+  trial.reference = out.truth;
+  const Quat k_w(Eigen::AngleAxisd(1.9, Vec3(0.2, -0.4, 1.0).normalized()));
+  const Quat k_s(Eigen::AngleAxisd(0.7, Vec3(1.0, 0.5, -0.3).normalized()));
+  for (int k = 0; k < trial.reference.size(); ++k) {
+    trial.reference.set_q(k, (k_w * out.truth.q(k) * k_s).normalized());
+  }
+  trial.reference.extra.Set("movement", VecX::Ones(trial.reference.size()));
+  calib::AlignmentResult fit;
+  const io::BroadTrial aligned = WithAlignedOpticalReference(trial, &fit);
+  ASSERT_EQ(aligned.reference.size(), trial.reference.size());
+  EXPECT_EQ(*aligned.reference.extra.Find("movement"), *trial.reference.extra.Find("movement"));
+  // Before: the rotations K_w, K_s (> 40° off); after: the alignment's own error (the field's
+  // heading over clean samples and the gyro's body fit), a fraction of a degree.
+  double worst_before = 0.0, worst_after = 0.0;
+  int finite = 0;
+  for (int k = 0; k < trial.reference.size(); k += 10) {
+    worst_before = std::max(worst_before, AngleBetween(trial.reference.q(k), out.truth.q(k)));
+    if (aligned.reference.q_wxyz.row(k).hasNaN()) continue;
+    ++finite;
+    worst_after = std::max(worst_after, AngleBetween(aligned.reference.q(k), out.truth.q(k)));
+  }
+  EXPECT_GT(worst_before * kRadToDeg, 40.0);
+  EXPECT_GT(finite, trial.reference.size() / 10 - 20);
+  EXPECT_LT(worst_after * kRadToDeg, 0.5);
+  EXPECT_LT(std::abs(fit.body.time_offset_s), 2e-3);
 }
 
 }  // namespace
