@@ -9,6 +9,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -17,11 +18,15 @@
 #include "core/io/broad_mat.h"
 #include "core/io/csv.h"
 #include "core/io/json_io.h"
+#include "core/parallel.h"
 #include "eval/broad_runner.h"
 #include "eval/data_paths.h"
 #include "eval/estimators.h"
+#include "eval/evaluation_report.h"
 #include "eval/paper_tests.h"
 #include "eval/reference_quality.h"
+#include "eval/report.h"
+#include "eval/results.h"
 #include "eval/tables.h"
 
 namespace mimu::apps {
@@ -32,6 +37,9 @@ struct MethodOptions {
   std::vector<std::string> methods;
   std::map<std::string, std::string> params_files;  // method -> JSON path ("" = defaults)
   std::string json_out;
+  std::string out_dir;     // results.json/csv/md and report.html ("" = none)
+  std::string jobs = "1";  // parsed here so a bad value is a one-line mimu::Error
+  bool quiet = false;
 };
 
 struct BroadCliOptions {
@@ -46,7 +54,6 @@ struct PaperCliOptions {
   MethodOptions m;
   std::vector<std::string> tests;
   std::string seeds = "3";  // parsed here so a bad value is a one-line mimu::Error
-  bool verbose = false;
 };
 
 std::string Join(const std::vector<std::string>& v) {
@@ -55,8 +62,8 @@ std::string Join(const std::vector<std::string>& v) {
   return s;
 }
 
-/// The --seeds value: an integer >= 1.
-int ParseSeedCount(const std::string& text) {
+/// An integer >= 1 given as `option`'s value.
+int ParsePositive(const std::string& option, const std::string& text) {
   size_t used = 0;
   int n = 0;
   try {
@@ -65,10 +72,13 @@ int ParseSeedCount(const std::string& text) {
     used = 0;
   }
   if (used == 0 || used != text.size() || n < 1) {
-    throw Error("--seeds must be an integer >= 1, got '" + text + "'");
+    throw Error(option + " must be an integer >= 1, got '" + text + "'");
   }
   return n;
 }
+
+int ParseSeedCount(const std::string& text) { return ParsePositive("--seeds", text); }
+int ParseJobs(const std::string& text) { return ParsePositive("--jobs", text); }
 
 /// Checks the method list and reads the params files; throws mimu::Error on a bad name, a
 /// params file for an unselected method, or an unreadable/invalid file.
@@ -114,10 +124,17 @@ void AddMethodOptions(CLI::App* cmd, MethodOptions* o) {
                     "params JSON for " + m + " (keys: mimu params " + m + ")");
   }
   cmd->add_option("--json", o->json_out, "also write every figure to this JSON file");
+  cmd->add_option("--out-dir", o->out_dir,
+                  "write results.json, results.csv, results.md and report.html (plots) here");
+  cmd->add_option("-j,--jobs", o->jobs,
+                  "run trials / (test, seed) pairs on N threads (default 1; numbers do not "
+                  "depend on N)");
+  cmd->add_flag("--quiet", o->quiet, "no progress lines on stderr");
 }
 
 void RunBroadCommand(const BroadCliOptions& o) {
   const std::map<std::string, nlohmann::json> params = ResolveMethods(o.m);
+  const int jobs = ParseJobs(o.m.jobs);
   const std::string dir = o.dir.empty() ? eval::DefaultBroadDir() : o.dir;
   std::vector<io::BroadTrial> trials;
   for (const std::string& path : eval::ListBroadTrials(dir)) {
@@ -127,65 +144,96 @@ void RunBroadCommand(const BroadCliOptions& o) {
     trials.push_back(io::ReadBroadMat(path));
   }
   if (trials.empty()) throw Error(dir + ": no BROAD trial matches --trials '" + o.trials + "'");
+  eval::BroadResults results;
+  results.dir = dir;
+  results.groups = eval::ReadBroadGroups(dir);
   auto estimator = [&params](const std::string& method) {
     auto it = params.find(method);
     return eval::MakeEstimator(method, it == params.end() ? nlohmann::json::object() : it->second);
   };
+  auto progress = [&o](const std::string& what) {
+    return [&o, what](const std::string& line) {
+      if (!o.m.quiet) std::cerr << "mimu evaluate broad: " << what << line << "\n";
+    };
+  };
   // Reference quality needs the smoother's estimate of each trial as a second reference: kept
   // from the smoother's own run when it is among the methods, else smoothed once here.
   const bool quality = o.reference != "optical";
-  std::vector<io::BroadTrial> against_smoother;
-  std::vector<eval::BroadRunResult> runs;
+  const bool report = !o.m.out_dir.empty();
+  std::mutex mutex;
+  std::map<std::string, Trajectory> smoothed;  // trial -> the smoother's estimate
+  eval::BroadReportSeries series;
   for (const auto& method : o.m.methods) {
     const eval::LogEstimator est = estimator(method);
     const bool keep = quality && method == "smoother";
     eval::BroadRunOptions ro;
     ro.aligned = o.aligned;
-    runs.push_back(eval::RunBroadTrials(
+    ro.jobs = jobs;
+    ro.progress = progress("");
+    results.runs.push_back(eval::RunBroadTrials(
         trials, method,
         [&](const io::BroadTrial& t) {
           Trajectory e = est(t.imu);
-          if (keep) against_smoother.push_back(eval::WithSmootherReference(t, e));
+          std::lock_guard<std::mutex> lock(mutex);
+          if (keep) smoothed[t.name] = e;
+          if (report) series.Add(t, method, e);
           return e;
         },
         ro));
   }
   // The filters once more, scored against the smoother (a filter pass costs milliseconds).
-  std::vector<eval::BroadRunResult> optical_filters, smoother_filters, aligned_optical_filters;
+  std::vector<eval::BroadRunResult> optical_filters;
   if (quality) {
-    if (against_smoother.empty()) {
+    if (smoothed.empty()) {
       const eval::LogEstimator smooth = estimator("smoother");
-      for (const io::BroadTrial& t : trials) {
-        against_smoother.push_back(eval::WithSmootherReference(t, smooth(t.imu)));
-      }
+      eval::BroadRunOptions ro;
+      ro.jobs = jobs;
+      ro.progress = progress("reference ");
+      eval::RunBroadTrials(
+          trials, "smoother",
+          [&](const io::BroadTrial& t) {
+            Trajectory e = smooth(t.imu);
+            std::lock_guard<std::mutex> lock(mutex);
+            smoothed[t.name] = e;
+            return e;
+          },
+          ro);
+    }
+    std::vector<io::BroadTrial> against_smoother;
+    for (const io::BroadTrial& t : trials) {
+      against_smoother.push_back(eval::WithSmootherReference(t, smoothed.at(t.name)));
+    }
+    // Aligned: the optical reference carried into the IMU's earth frame once per trial by the
+    // toolkit's mocap alignment, and the filters scored against it as given.
+    std::vector<io::BroadTrial> aligned_trials;
+    if (o.aligned) {
+      aligned_trials.resize(trials.size());
+      ParallelFor(static_cast<int>(trials.size()), jobs,
+                  [&](int i) { aligned_trials[i] = eval::WithAlignedOpticalReference(trials[i]); });
     }
     for (size_t m = 0; m < o.m.methods.size(); ++m) {
       if (o.m.methods[m] == "smoother") continue;
       const eval::LogEstimator est = estimator(o.m.methods[m]);
-      optical_filters.push_back(runs[m]);
-      smoother_filters.push_back(
-          eval::RunBroadTrials(against_smoother, o.m.methods[m],
-                               [&est](const io::BroadTrial& t) { return est(t.imu); }, {}));
+      optical_filters.push_back(results.runs[m]);
+      eval::BroadRunOptions ro;
+      ro.jobs = jobs;
+      auto run = [&est](const io::BroadTrial& t) { return est(t.imu); };
+      results.vs_smoother.push_back(
+          eval::RunBroadTrials(against_smoother, o.m.methods[m], run, ro));
+      if (o.aligned) {
+        results.vs_aligned.push_back(eval::RunBroadTrials(aligned_trials, o.m.methods[m], run, ro));
+      }
     }
     if (optical_filters.size() < 2) {
       throw Error("--reference " + o.reference + ": needs at least two filters in --methods");
     }
-    // Aligned: the optical reference carried into the IMU's earth frame once per trial by the
-    // toolkit's mocap alignment, and the filters scored against it as given.
+    results.quality = eval::CompareReferences(optical_filters, results.vs_smoother, false);
     if (o.aligned) {
-      std::vector<io::BroadTrial> aligned_trials;
-      for (const io::BroadTrial& t : trials) {
-        aligned_trials.push_back(eval::WithAlignedOpticalReference(t));
-      }
-      for (size_t m = 0; m < o.m.methods.size(); ++m) {
-        if (o.m.methods[m] == "smoother") continue;
-        const eval::LogEstimator est = estimator(o.m.methods[m]);
-        aligned_optical_filters.push_back(
-            eval::RunBroadTrials(aligned_trials, o.m.methods[m],
-                                 [&est](const io::BroadTrial& t) { return est(t.imu); }, {}));
-      }
+      results.quality_aligned =
+          eval::CompareReferences(results.vs_aligned, results.vs_smoother, false);
     }
   }
+  const std::vector<eval::BroadRunResult>& runs = results.runs;
   std::cout << "BROAD: " << trials.size() << " trial(s) in " << dir
             << "; RMSE in deg over movement == 1, estimates scored as given (no time shift, no "
                "heading offset removed)\n"
@@ -193,23 +241,17 @@ void RunBroadCommand(const BroadCliOptions& o) {
   if (o.reference != "smoother") std::cout << eval::FormatBroadComparison(runs) << "\n";
   if (quality) {
     std::cout << "Filters scored against the smoother's estimate (movement phase, as given):\n\n"
-              << eval::FormatBroadComparison(smoother_filters) << "\n";
-  }
-  if (quality) {
-    std::cout << "Reference quality: per trial, Spearman's rho of the filters' total RMSE "
+              << eval::FormatBroadComparison(results.vs_smoother) << "\n"
+              << "Reference quality: per trial, Spearman's rho of the filters' total RMSE "
                  "against the optical reference (as given) and against the smoother, and the "
                  "mean absolute difference of the two RMSEs:\n\n"
-              << eval::FormatReferenceQuality(
-                     eval::CompareReferences(optical_filters, smoother_filters, false))
-              << "\n";
+              << eval::FormatReferenceQuality(results.quality) << "\n";
     if (o.aligned) {
       std::cout << "The same with the optical reference aligned into the IMU's earth frame by "
                    "the toolkit's mocap alignment (cluster-to-IMU rotation and lag from the gyro, "
                    "world tilt from the accelerometer, heading from the magnetometer; one "
                    "alignment per trial, the filters scored as given):\n\n"
-                << eval::FormatReferenceQuality(
-                       eval::CompareReferences(aligned_optical_filters, smoother_filters, false))
-                << "\n";
+                << eval::FormatReferenceQuality(results.quality_aligned) << "\n";
     }
   }
   if (o.aligned) {
@@ -233,15 +275,23 @@ void RunBroadCommand(const BroadCliOptions& o) {
       j["runs"].push_back(std::move(r));
     }
     if (quality) {
-      j["reference_quality"] =
-          eval::ToJson(eval::CompareReferences(optical_filters, smoother_filters, false));
-      if (o.aligned) {
-        j["reference_quality_aligned"] =
-            eval::ToJson(eval::CompareReferences(aligned_optical_filters, smoother_filters, false));
-      }
+      j["reference_quality"] = eval::ToJson(results.quality);
+      if (o.aligned) j["reference_quality_aligned"] = eval::ToJson(results.quality_aligned);
     }
     io::WriteJsonFile(o.m.json_out, j);
     std::cout << "wrote " << o.m.json_out << "\n";
+  }
+  if (report) {
+    eval::WriteResultFiles(o.m.out_dir, eval::ResultsJson(results), eval::ResultsCsv(results),
+                           eval::ResultsMarkdown(results));
+    const std::string page = (std::filesystem::path(o.m.out_dir) / "report.html").string();
+    eval::report::WriteReport(page, "mimukit: BROAD evaluation",
+                              std::to_string(trials.size()) + " trial(s) in " + dir +
+                                  "; data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, "
+                                  "2021, CC BY 4.0",
+                              series.Sections(results));
+    std::cout << "wrote " << o.m.out_dir << "/results.json, results.csv, results.md\n"
+              << "report: " << page << "\n";
   }
 }
 
@@ -260,8 +310,16 @@ void RunPaperCommand(const PaperCliOptions& o) {
   const int seeds = ParseSeedCount(o.seeds);
   spec.seeds.clear();
   for (int s = 1; s <= seeds; ++s) spec.seeds.push_back(static_cast<uint64_t>(s));
-  if (o.verbose) {
-    spec.progress = [](const std::string& msg) { std::cerr << "mimu evaluate: " << msg << "\n"; };
+  spec.jobs = ParseJobs(o.m.jobs);
+  if (!o.m.quiet) {
+    spec.progress = [](const std::string& msg) {
+      std::cerr << "mimu evaluate paper: " << msg << "\n";
+    };
+  }
+  eval::PaperReportSeries series;
+  if (!o.m.out_dir.empty()) {
+    spec.on_estimate = [&series](const sim::SimOutput& sim, const std::string& method,
+                                 const Trajectory& estimate) { series.Add(sim, method, estimate); };
   }
   const eval::PaperEvaluation e = eval::EvaluatePaperTests(spec);
   std::cout << "Standardized tests of Fan, Li, Liu 2018 (Sensors 18:76) on the simulator, seeds 1-"
@@ -276,9 +334,27 @@ void RunPaperCommand(const PaperCliOptions& o) {
             << "Figures behind the ratings, mean ± SD over seeds (deg; deviations from the value "
                "at the disturbance onset, RMSEs against the truth):\n\n"
             << eval::FormatPaperFigures(e);
+  const std::vector<eval::ReferenceQualityRow> quality = eval::PaperReferenceQuality(e);
+  if (!quality.empty()) {
+    std::cout << "\nReference quality: per test, Spearman's rho of the filters' max roll/pitch/yaw "
+                 "RMSE (seed means) against the truth and against the smoother's estimate of the "
+                 "same logs, and the mean absolute difference:\n\n"
+              << eval::FormatReferenceQuality(quality, "truth");
+  }
   if (!o.m.json_out.empty()) {
     io::WriteJsonFile(o.m.json_out, e.ToJson());
     std::cout << "wrote " << o.m.json_out << "\n";
+  }
+  if (!o.m.out_dir.empty()) {
+    eval::WriteResultFiles(o.m.out_dir, eval::ResultsJson(e), eval::ResultsCsv(e),
+                           eval::ResultsMarkdown(e));
+    const std::string page = (std::filesystem::path(o.m.out_dir) / "report.html").string();
+    eval::report::WriteReport(page, "mimukit: standardized tests A-E (Fan, Li, Liu 2018)",
+                              "simulated, seeds 1-" + std::to_string(seeds) +
+                                  "; every log calibrated with the simulator's true calibration",
+                              series.Sections(e));
+    std::cout << "wrote " << o.m.out_dir << "/results.json, results.csv, results.md\n"
+              << "report: " << page << "\n";
   }
 }
 
@@ -313,7 +389,6 @@ void Register(CLI::App& app) {
                 "comma-separated tests (default: " + Join(eval::PaperTestNames()) + ")")
       ->delimiter(',');
   p->add_option("--seeds", paper->seeds, "run seeds 1..N (default 3)");
-  p->add_flag("--verbose", paper->verbose, "progress lines on stderr");
   AddMethodOptions(p, &paper->m);
   p->callback([paper] { RunPaperCommand(*paper); });
 }

@@ -15,9 +15,13 @@ add_library(mimu_eval
   alignment_json.cc
   aligned_scoring.cc
   reference_quality.cc
+  report.cc
+  results.cc
+  evaluation_report.cc
 )
 target_include_directories(mimu_eval PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(mimu_eval PUBLIC mimu_core mimu_calib mimu_filters mimu_smoother mimu_sim)
+target_link_libraries(mimu_eval PUBLIC mimu_core mimu_calib mimu_filters mimu_smoother mimu_sim
+                                Threads::Threads)
 # Where the toolkit's own data and the BROAD recordings are by default (data_paths.h); the one
 # place the BROAD directory is configured (apps, tests and benchmarks call DefaultBroadDir()).
 set(MIMU_BROAD_DIR "${PROJECT_SOURCE_DIR}/../shared/broad" CACHE PATH

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <mutex>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "eval/aligned_scoring.h"
 
 namespace mimu::eval {
@@ -70,10 +73,9 @@ OrientationMetrics ScoreBroadTrialAligned(const io::BroadTrial& trial, const Tra
 
 namespace {
 
-/// Runs and scores one trial, appending it to `run` (the shared body of both runners).
-void RunOneTrial(const io::BroadTrial& trial, const BroadEstimator& estimator,
-                 const BroadRunOptions& options, BroadRunResult* run,
-                 std::vector<OrientationMetrics>* all) {
+/// Runs and scores one trial (the shared body of both runners).
+BroadTrialResult RunOneTrial(const io::BroadTrial& trial, const BroadEstimator& estimator,
+                             const BroadRunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const Trajectory estimate = estimator(trial);
   const double seconds =
@@ -84,12 +86,24 @@ void RunOneTrial(const io::BroadTrial& trial, const BroadEstimator& estimator,
   if (options.aligned) r.aligned = ScoreBroadTrialAligned(trial, estimate, options);
   r.runtime_s = seconds;
   r.samples = trial.imu.size();
-  all->push_back(r.metrics);
-  run->total_runtime_s += seconds;
-  run->trials.push_back(std::move(r));
+  return r;
 }
 
-void FinishRun(const std::vector<OrientationMetrics>& all, BroadRunResult* run) {
+void Progress(const BroadRunOptions& options, const std::string& method, const BroadTrialResult& r,
+              int done, int total) {
+  if (!options.progress) return;
+  char secs[32];
+  std::snprintf(secs, sizeof(secs), "%.2f s", r.runtime_s);
+  options.progress(method + ": " + r.name + " (" + std::to_string(done) + "/" +
+                   std::to_string(total) + ") " + secs);
+}
+
+void FinishRun(BroadRunResult* run) {
+  std::vector<OrientationMetrics> all;
+  for (const BroadTrialResult& t : run->trials) {
+    all.push_back(t.metrics);
+    run->total_runtime_s += t.runtime_s;
+  }
   run->mean = MeanOfTrials(all);
   if (!run->trials.empty() && run->trials[0].aligned) {
     std::vector<OrientationMetrics> aligned;
@@ -105,17 +119,21 @@ BroadRunResult RunBroad(const std::string& dir, const std::string& method,
                         const BroadEstimator& estimator, const BroadRunOptions& options) {
   BroadRunResult run;
   run.method = method;
-  std::vector<OrientationMetrics> all;
-  // One trial in memory at a time.
+  std::vector<std::string> paths;
   for (const std::string& path : ListBroadTrials(dir)) {
     // The file name only: a directory name (a temp dir with a process id) must not match.
-    if (std::filesystem::path(path).filename().string().find(options.path_contains) ==
+    if (std::filesystem::path(path).filename().string().find(options.path_contains) !=
         std::string::npos)
-      continue;
-    RunOneTrial(io::ReadBroadMat(path), estimator, options, &run, &all);
+      paths.push_back(path);
   }
-  if (run.trials.empty()) throw Error(dir + ": no trial matches '" + options.path_contains + "'");
-  FinishRun(all, &run);
+  if (paths.empty()) throw Error(dir + ": no trial matches '" + options.path_contains + "'");
+  // One trial in memory at a time.
+  for (const std::string& path : paths) {
+    run.trials.push_back(RunOneTrial(io::ReadBroadMat(path), estimator, options));
+    Progress(options, method, run.trials.back(), static_cast<int>(run.trials.size()),
+             static_cast<int>(paths.size()));
+  }
+  FinishRun(&run);
   return run;
 }
 
@@ -124,9 +142,16 @@ BroadRunResult RunBroadTrials(const std::vector<io::BroadTrial>& trials, const s
   if (trials.empty()) throw Error(method + ": no BROAD trials to run");
   BroadRunResult run;
   run.method = method;
-  std::vector<OrientationMetrics> all;
-  for (const io::BroadTrial& trial : trials) RunOneTrial(trial, estimator, options, &run, &all);
-  FinishRun(all, &run);
+  const int n = static_cast<int>(trials.size());
+  run.trials.resize(trials.size());
+  std::mutex mutex;
+  int done = 0;
+  ParallelFor(n, options.jobs, [&](int i) {
+    run.trials[i] = RunOneTrial(trials[i], estimator, options);
+    std::lock_guard<std::mutex> lock(mutex);
+    Progress(options, method, run.trials[i], ++done, n);
+  });
+  FinishRun(&run);
   return run;
 }
 

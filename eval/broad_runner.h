@@ -30,6 +30,12 @@ struct BroadRunOptions {
   std::string path_contains;
   /// Also score every trial aligned (eval/aligned_scoring.h), beside the as-given figures.
   bool aligned = false;
+  /// RunBroadTrials: trials run in parallel on this many threads (results identical for any
+  /// value; runtimes then include the contention). Default 1.
+  int jobs = 1;
+  /// Called after each trial with a line such as "iecf: 07_undisturbed_fast_rotation_B
+  /// (3/14) 0.05 s"; calls are serialised. Empty: silent.
+  std::function<void(const std::string&)> progress;
 };
 
 struct BroadTrialResult {

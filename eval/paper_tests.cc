@@ -6,8 +6,10 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <mutex>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "eval/tables.h"
 #include "sim/scenario_json.h"
 
@@ -138,6 +140,7 @@ nlohmann::json PaperTestResult::ToJson() const {
                       {"headline", HeadlineDescription(headline)},
                       {"headline_deg", NumberOrNull(headline_deg)},
                       {"rating", RatingName(rating)}};
+  if (scored_vs_smoother) j["accuracy_vs_smoother"] = accuracy_vs_smoother.ToJson();
   if (has_window) {
     j["window_s"] = {window_t0, window_t1};
     j["deviation"] = deviation.ToJson();
@@ -278,6 +281,7 @@ nlohmann::json PaperTestSummary::ToJson() const {
                       {"headline_deg", NumberOrNull(headline_deg)},
                       {"rating", RatingName(rating)}};
   if (headline != Headline::kMaxRmse) j["max_deviation_deg"] = AnglesJson(max_deviation);
+  if (rmse_vs_smoother[0].n > 0) j["rmse_vs_smoother_deg"] = AnglesJson(rmse_vs_smoother);
   return j;
 }
 
@@ -287,7 +291,7 @@ PaperTestSummary SummarizeSeeds(const std::vector<PaperTestResult>& results) {
   s.test = results[0].test;
   s.method = results[0].method;
   s.headline = results[0].headline;
-  std::vector<double> all[3], stat[3], dyn[3], dev[3], runtime;
+  std::vector<double> all[3], stat[3], dyn[3], dev[3], vs_smoother[3], runtime;
   for (const auto& r : results) {
     CHECK_EQ(r.test, s.test);
     CHECK_EQ(r.method, s.method);
@@ -302,6 +306,11 @@ PaperTestSummary SummarizeSeeds(const std::vector<PaperTestResult>& results) {
     for (int i = 0; i < 3; ++i) {
       dev[i].push_back(r.has_window ? r.deviation.max_abs_deg[i] : kNaN);
     }
+    if (r.scored_vs_smoother) {
+      vs_smoother[0].push_back(r.accuracy_vs_smoother.all.roll_deg);
+      vs_smoother[1].push_back(r.accuracy_vs_smoother.all.pitch_deg);
+      vs_smoother[2].push_back(r.accuracy_vs_smoother.all.yaw_deg);
+    }
     runtime.push_back(r.runtime_s);
   }
   double mean_all[3], mean_dev[3];
@@ -310,6 +319,7 @@ PaperTestSummary SummarizeSeeds(const std::vector<PaperTestResult>& results) {
     s.rmse_static[i] = MeanAndSd(stat[i]);
     s.rmse_dynamic[i] = MeanAndSd(dyn[i]);
     s.max_deviation[i] = MeanAndSd(dev[i]);
+    s.rmse_vs_smoother[i] = MeanAndSd(vs_smoother[i]);
     mean_all[i] = s.rmse_all[i].mean;
     mean_dev[i] = s.max_deviation[i].mean;
   }
@@ -365,19 +375,75 @@ PaperEvaluation EvaluatePaperTests(const PaperEvaluationSpec& spec) {
   PaperEvaluation e;
   e.tests = spec.tests;
   e.methods = spec.methods;
-  for (const auto& test : spec.tests) {
-    std::map<std::string, std::vector<PaperTestResult>> by_method;
-    for (uint64_t seed : spec.seeds) {
-      if (spec.progress) {
-        spec.progress("test " + test + ", seed " + std::to_string(seed) + ": simulating");
+  // One unit per (test, seed): simulated once, every method run on it, the smoother first so
+  // that the filters can also be scored against its estimate. Units may run in parallel; each
+  // writes its own slot, so the numbers do not depend on spec.jobs.
+  const int n_seeds = static_cast<int>(spec.seeds.size());
+  const int units = static_cast<int>(spec.tests.size()) * n_seeds;
+  std::vector<std::vector<PaperTestResult>> slots(static_cast<size_t>(units));
+  std::vector<std::string> order;  // run order: the smoother first
+  for (const auto& m : spec.methods) {
+    if (m == "smoother")
+      order.insert(order.begin(), m);
+    else
+      order.push_back(m);
+  }
+  const bool with_smoother = !order.empty() && order[0] == "smoother";
+  std::mutex mutex;
+  int done = 0;
+  ParallelFor(units, spec.jobs, [&](int u) {
+    const std::string& test = spec.tests[u / n_seeds];
+    const uint64_t seed = spec.seeds[u % n_seeds];
+    const auto start = std::chrono::steady_clock::now();
+    const sim::SimOutput sim = SimulatePaperTest(test, seed, spec.options);
+    const ImuLog calibrated = CalibratedLog(sim);
+    std::map<std::string, PaperTestResult> by_method;
+    Trajectory smoothed;
+    ScoreOptions so;
+    so.static_threshold_rad_s = spec.options.static_threshold_rad_s;
+    for (const auto& method : order) {
+      const nlohmann::json p = spec.options.apply_protocol
+                                   ? ProtocolParams(test, method, params_of(method))
+                                   : params_of(method);
+      const LogEstimator estimator = MakeEstimator(method, p);
+      const auto t0 = std::chrono::steady_clock::now();
+      const Trajectory estimate = estimator(calibrated);
+      const auto t1 = std::chrono::steady_clock::now();
+      PaperTestResult r = ScorePaperTest(sim, estimate, spec.options);
+      r.runtime_s = std::chrono::duration<double>(t1 - t0).count();
+      r.method = method;
+      if (with_smoother && method == "smoother") {
+        smoothed = estimate;
+      } else if (with_smoother) {
+        r.scored_vs_smoother = true;
+        r.accuracy_vs_smoother = ScoreOrientation(estimate, smoothed, VecX(), calibrated.gyr, so);
       }
-      const sim::SimOutput sim = SimulatePaperTest(test, seed, spec.options);
-      for (const auto& method : spec.methods) {
-        if (spec.progress) {
-          spec.progress("test " + test + ", seed " + std::to_string(seed) + ": " + method);
-        }
-        PaperTestResult r = RunPaperTestMethod(sim, method, params_of(method), spec.options);
-        by_method[method].push_back(r);
+      if (spec.on_estimate) {
+        std::lock_guard<std::mutex> lock(mutex);
+        spec.on_estimate(sim, method, estimate);
+      }
+      by_method.emplace(method, std::move(r));
+    }
+    std::vector<PaperTestResult>& slot = slots[static_cast<size_t>(u)];
+    for (const auto& method : spec.methods) slot.push_back(std::move(by_method.at(method)));
+    if (spec.progress) {
+      std::string line;
+      for (const PaperTestResult& r : slot) {
+        line += (line.empty() ? "" : ", ") + r.method + " " + FormatNumber(r.headline_deg, 2);
+      }
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::lock_guard<std::mutex> lock(mutex);
+      spec.progress("test " + test + ", seed " + std::to_string(seed) + " (" +
+                    std::to_string(++done) + "/" + std::to_string(units) + "): " + line +
+                    " (headline, deg) in " + FormatNumber(secs, 1) + " s");
+    }
+  });
+  for (size_t t = 0; t < spec.tests.size(); ++t) {
+    std::map<std::string, std::vector<PaperTestResult>> by_method;
+    for (int s = 0; s < n_seeds; ++s) {
+      for (PaperTestResult& r : slots[t * n_seeds + s]) {
+        by_method[r.method].push_back(r);
         e.results.push_back(std::move(r));
       }
     }
@@ -388,7 +454,9 @@ PaperEvaluation EvaluatePaperTests(const PaperEvaluationSpec& spec) {
   return e;
 }
 
-std::string FormatPaperRatings(const PaperEvaluation& e) {
+std::string FormatPaperRatings(const PaperEvaluation& e) { return PaperRatingsTable(e).Format(); }
+
+TextTable PaperRatingsTable(const PaperEvaluation& e) {
   std::vector<std::string> header = {"test"};
   header.insert(header.end(), e.methods.begin(), e.methods.end());
   header.push_back("rated on");
@@ -410,12 +478,18 @@ std::string FormatPaperRatings(const PaperEvaluation& e) {
     row.push_back(HeadlineDescription(HeadlineOf(test)));
     t.AddRow(row);
   }
-  return t.Format();
+  return t;
 }
 
 std::string FormatPaperFigures(const PaperEvaluation& e) {
-  using Getter = std::function<MeanSd(const PaperTestSummary&)>;
   std::string out;
+  for (const TextTable& t : PaperFiguresTables(e)) out += t.Format() + "\n";
+  return out;
+}
+
+std::vector<TextTable> PaperFiguresTables(const PaperEvaluation& e) {
+  using Getter = std::function<MeanSd(const PaperTestSummary&)>;
+  std::vector<TextTable> out;
   for (const auto& test : e.tests) {
     std::vector<std::string> header = {"test " + test + " [deg]"};
     header.insert(header.end(), e.methods.begin(), e.methods.end());
@@ -449,8 +523,7 @@ std::string FormatPaperFigures(const PaperEvaluation& e) {
     t.AddSeparator();
     add(
         "runtime [s]", [](const PaperTestSummary& s) { return s.runtime_s; }, kRuntimeDecimals);
-    out += t.Format();
-    out += "\n";
+    out.push_back(std::move(t));
   }
   return out;
 }

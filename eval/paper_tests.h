@@ -58,6 +58,7 @@
 #include "core/types.h"
 #include "eval/estimators.h"
 #include "eval/metrics.h"
+#include "eval/tables.h"
 #include "sim/scenarios.h"
 
 namespace mimu::eval {
@@ -128,6 +129,10 @@ struct PaperTestResult {
   Headline headline = Headline::kMaxRmse;
   double headline_deg = std::numeric_limits<double>::quiet_NaN();
   Rating rating = Rating::kUndefined;
+  /// EvaluatePaperTests with the smoother among the methods: the RMSEs of this estimate against
+  /// the smoother's estimate of the same log instead of the truth (not set for the smoother).
+  bool scored_vs_smoother = false;
+  OrientationMetrics accuracy_vs_smoother;
 
   nlohmann::json ToJson() const;
 };
@@ -182,6 +187,9 @@ struct PaperTestSummary {
   /// [roll, pitch, yaw] max deviation over the disturbance window (deg; B, C, D).
   MeanSd max_deviation[3];
   MeanSd runtime_s;
+  /// [roll, pitch, yaw] RMSE (deg, all samples) against the smoother's estimate (n = 0 when
+  /// not scored so).
+  MeanSd rmse_vs_smoother[3];
   Headline headline = Headline::kMaxRmse;
   /// The headline figure from the seed means (e.g. max of the three mean RMSEs).
   double headline_deg = std::numeric_limits<double>::quiet_NaN();
@@ -201,8 +209,16 @@ struct PaperEvaluationSpec {
   std::map<std::string, nlohmann::json> params;
   std::vector<uint64_t> seeds = {1, 2, 3};
   PaperTestOptions options;
-  /// Called before each (test, seed) simulation and each method run, e.g. for progress lines.
+  /// Called after each (test, seed) with a line such as "test C, seed 2 (5/21): gda 0.84,
+  /// iecf 0.31 (headline, deg) in 3.2 s"; calls are serialised.
   std::function<void(const std::string& message)> progress;
+  /// Called with every estimate (e.g. to keep series for a report); calls are serialised.
+  std::function<void(const sim::SimOutput& sim, const std::string& method,
+                     const Trajectory& estimate)>
+      on_estimate;
+  /// (test, seed) runs in parallel on this many threads; the numbers do not depend on it (the
+  /// runtimes include the contention). Default 1.
+  int jobs = 1;
 };
 
 struct PaperEvaluation {
@@ -224,9 +240,12 @@ PaperEvaluation EvaluatePaperTests(const PaperEvaluationSpec& spec);
 /// Table 5 layout: one row per test, one column per method, cells "Good" / "Acceptable" /
 /// "Poor" / "-", followed by the headline figure in degrees, e.g. "Good (0.84)".
 std::string FormatPaperRatings(const PaperEvaluation& e);
+TextTable PaperRatingsTable(const PaperEvaluation& e);
 /// Tables 3–4 layout, one block per test: rows are the figures (A: static, dynamic and all
 /// RMSEs; E: RMSEs; B–D: max deviations), columns the methods, cells "mean ± SD" (deg).
 std::string FormatPaperFigures(const PaperEvaluation& e);
+/// The blocks of FormatPaperFigures, one table per test.
+std::vector<TextTable> PaperFiguresTables(const PaperEvaluation& e);
 
 }  // namespace mimu::eval
 

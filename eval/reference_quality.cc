@@ -114,11 +114,42 @@ std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunRes
   return rows;
 }
 
-std::string FormatReferenceQuality(const std::vector<ReferenceQualityRow>& rows) {
+std::vector<ReferenceQualityRow> PaperReferenceQuality(const PaperEvaluation& e) {
+  std::vector<ReferenceQualityRow> rows;
+  if (std::find(e.methods.begin(), e.methods.end(), "smoother") == e.methods.end()) return rows;
+  auto max_mean = [](const MeanSd(&a)[3]) { return std::max({a[0].mean, a[1].mean, a[2].mean}); };
+  for (const std::string& test : e.tests) {
+    ReferenceQualityRow row;
+    row.trial = test;
+    double sum = 0.0;
+    for (const std::string& m : e.methods) {
+      const PaperTestSummary* s = e.Find(test, m);
+      if (m == "smoother" || s == nullptr) continue;
+      row.methods.push_back(m);
+      row.rmse_optical.push_back(max_mean(s->rmse_all));
+      row.rmse_smoother.push_back(max_mean(s->rmse_vs_smoother));
+      sum += std::abs(row.rmse_optical.back() - row.rmse_smoother.back());
+    }
+    if (row.methods.empty()) continue;
+    row.spearman_rho = SpearmanRho(row.rmse_optical, row.rmse_smoother);
+    row.mean_abs_diff_deg = sum / static_cast<double>(row.methods.size());
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::string FormatReferenceQuality(const std::vector<ReferenceQualityRow>& rows,
+                                   const std::string& reference) {
   if (rows.empty()) return "";
+  return ReferenceQualityTable(rows, reference).Format();
+}
+
+TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
+                                const std::string& reference) {
+  if (rows.empty()) return TextTable({"trial", "Spearman rho", "mean |d| [deg]"});
   std::vector<std::string> head = {"trial", "Spearman rho", "mean |d| [deg]"};
   for (const std::string& m : rows[0].methods) {
-    head.push_back(m + " optical");
+    head.push_back(m + " " + reference);
     head.push_back(m + " smoother");
   }
   TextTable table(head);
@@ -143,7 +174,7 @@ std::string FormatReferenceQuality(const std::vector<ReferenceQualityRow>& rows)
                                    FormatNumber(diff / rows.size(), 2)};
   mean.resize(head.size());
   table.AddRow(mean);
-  return table.Format();
+  return table;
 }
 
 nlohmann::json ToJson(const std::vector<ReferenceQualityRow>& rows) {

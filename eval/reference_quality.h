@@ -14,6 +14,8 @@
 #include "core/io/broad_mat.h"
 #include "core/types.h"
 #include "eval/broad_runner.h"
+#include "eval/paper_tests.h"
+#include "eval/tables.h"
 
 namespace mimu::eval {
 
@@ -38,9 +40,10 @@ io::BroadTrial WithAlignedOpticalReference(const io::BroadTrial& trial,
                                            calib::AlignmentResult* alignment = nullptr);
 
 struct ReferenceQualityRow {
-  std::string trial;
+  std::string trial;                  ///< BROAD trial, or paper test
   std::vector<std::string> methods;   ///< the filters, in the order of the RMSEs
-  std::vector<double> rmse_optical;   ///< total RMSE against the optical reference, deg
+  std::vector<double> rmse_optical;   ///< total RMSE against the optical reference (or the
+                                      ///< simulator's truth), deg
   std::vector<double> rmse_smoother;  ///< total RMSE against the smoother's estimate, deg
   double spearman_rho = 0.0;          ///< of the two lists
   double mean_abs_diff_deg = 0.0;     ///< mean |rmse_optical − rmse_smoother|
@@ -53,8 +56,18 @@ std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunRes
                                                    const std::vector<BroadRunResult>& smoother,
                                                    bool aligned);
 
-/// A text table: trial, ρ, mean |Δ| and each method's two RMSEs; then the means of ρ and |Δ|.
-std::string FormatReferenceQuality(const std::vector<ReferenceQualityRow>& rows);
+/// The paper tests' counterpart, one row per test: each filter's max(roll, pitch, yaw) RMSE
+/// (seed means, all samples) against the truth and against the smoother's estimate of the same
+/// logs (EvaluatePaperTests with "smoother" among the methods). Empty without the smoother.
+std::vector<ReferenceQualityRow> PaperReferenceQuality(const PaperEvaluation& e);
+
+/// A text table: trial, ρ, mean |Δ| and each method's two RMSEs (columns "<method>
+/// <reference>" and "<method> smoother"); then the means of ρ and |Δ|.
+std::string FormatReferenceQuality(const std::vector<ReferenceQualityRow>& rows,
+                                   const std::string& reference = "optical");
+/// The same as a TextTable (header only when `rows` is empty).
+TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
+                                const std::string& reference = "optical");
 nlohmann::json ToJson(const std::vector<ReferenceQualityRow>& rows);
 
 }  // namespace mimu::eval

@@ -51,6 +51,33 @@ void TextTable::AddRow(std::vector<std::string> cells) {
 
 void TextTable::AddSeparator() { rows_.emplace_back(); }
 
+std::vector<std::vector<std::string>> TextTable::Cells() const {
+  std::vector<std::vector<std::string>> out = {header_};
+  for (const auto& row : rows_) {
+    if (!row.empty()) out.push_back(row);
+  }
+  return out;
+}
+
+std::string TextTable::FormatMarkdown() const {
+  auto line = [](const std::vector<std::string>& cells) {
+    std::string s = "|";
+    for (const std::string& c : cells) {
+      std::string e;
+      for (char ch : c) e += ch == '|' ? std::string("\\|") : std::string(1, ch);
+      s += " " + e + " |";
+    }
+    return s + "\n";
+  };
+  std::string out = line(header_) + "|";
+  for (size_t c = 0; c < header_.size(); ++c) out += c == 0 ? " --- |" : " ---: |";
+  out += "\n";
+  for (const auto& row : rows_) {
+    if (!row.empty()) out += line(row);
+  }
+  return out;
+}
+
 std::string TextTable::Format() const {
   std::vector<size_t> width(header_.size());
   for (size_t c = 0; c < header_.size(); ++c) width[c] = DisplayWidth(header_[c]);
@@ -156,6 +183,10 @@ nlohmann::json MetricsRowsToJson(const std::vector<MetricsRow>& rows) {
 }
 
 std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs, bool aligned) {
+  return BroadComparisonTable(runs, aligned).Format();
+}
+
+TextTable BroadComparisonTable(const std::vector<BroadRunResult>& runs, bool aligned) {
   CHECK(!runs.empty());
   std::vector<std::string> header = {"trial"};
   for (const auto& run : runs) {
@@ -187,7 +218,7 @@ std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs, bool 
     mean.push_back(FormatNumber(s.inclination_deg, kDegDecimals));
   }
   t.AddRow(mean);
-  return t.Format();
+  return t;
 }
 
 nlohmann::json ToJson(const BroadRunResult& run) {

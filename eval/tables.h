@@ -23,6 +23,10 @@ class TextTable {
   /// A horizontal rule before the next row (e.g. above a mean row).
   void AddSeparator();
   std::string Format() const;
+  /// The same as a Markdown (GFM) pipe table; separators are dropped.
+  std::string FormatMarkdown() const;
+  /// The header, then every data row (separators dropped): for HTML and CSV renderings.
+  std::vector<std::vector<std::string>> Cells() const;
 
  private:
   std::vector<std::string> header_;
@@ -58,6 +62,7 @@ nlohmann::json MetricsRowsToJson(const std::vector<MetricsRow>& rows);
 /// Runs must list the same trials in the same order (CHECK).
 /// aligned: the aligned scores (runs made with BroadRunOptions::aligned) instead.
 std::string FormatBroadComparison(const std::vector<BroadRunResult>& runs, bool aligned = false);
+TextTable BroadComparisonTable(const std::vector<BroadRunResult>& runs, bool aligned = false);
 /// {"method":..., "trials":[{"trial":..., "runtime_s":..., metrics...}], "mean":{...},
 ///  "mean_runtime_s":..., "total_runtime_s":...}
 nlohmann::json ToJson(const BroadRunResult& run);

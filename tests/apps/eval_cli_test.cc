@@ -14,6 +14,7 @@
 
 #include "core/io/csv.h"
 #include "tests/apps/run_mimu.h"
+#include "tests/report_check.h"
 #include "tests/test_util.h"
 
 namespace mimu {
@@ -153,6 +154,127 @@ TEST_F(EvalCliTest, EvaluateBroadReferenceQualityOnOneTrial) {
                                           "' --trials 07_ --methods ekf --reference smoother");
   EXPECT_NE(one.code, 0);
   EXPECT_NE(one.err.find("at least two filters"), std::string::npos) << one.err;
+}
+
+/// Every plot of a report page drew data; returns the ids.
+std::vector<std::string> NonEmptyPlots(const std::string& html) {
+  std::vector<std::string> ids;
+  for (const auto& [id, marks] : testing::PlotMarks(html)) {
+    EXPECT_GT(marks, 0) << "plot " << id << " is empty";
+    ids.push_back(id);
+  }
+  return ids;
+}
+
+bool Has(const std::vector<std::string>& v, const std::string& x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
+TEST_F(EvalCliTest, EvaluatePaperOutDirAndJobs) {
+  const std::string args =
+      "evaluate paper --tests A,B --methods smoother,gda,iecf --seeds 2 --out-dir ";
+  const RunResult one = RunMimu(dir_, args + "j1 -j 1");
+  const RunResult two = RunMimu(dir_, args + "j2 -j 2 --quiet");
+  ASSERT_EQ(one.code, 0) << one.err;
+  ASSERT_EQ(two.code, 0) << two.err;
+  // Progress per (test, seed) unless --quiet.
+  EXPECT_NE(one.err.find("(4/4)"), std::string::npos) << one.err;
+  EXPECT_EQ(two.err, "");
+  EXPECT_NE(one.out.find("report: j1/report.html"), std::string::npos) << one.out;
+  const nlohmann::json a = nlohmann::json::parse(ReadText(dir_ + "/j1/results.json"));
+  const nlohmann::json b = nlohmann::json::parse(ReadText(dir_ + "/j2/results.json"));
+  EXPECT_EQ(a["kind"], "paper");
+  ASSERT_EQ(a["results"].size(), 12u);  // 2 tests x 2 seeds x 3 methods
+  // Identical numbers whatever -j (runtimes aside).
+  for (size_t i = 0; i < a["results"].size(); ++i) {
+    nlohmann::json x = a["results"][i], y = b["results"][i];
+    x.erase("runtime_s");
+    y.erase("runtime_s");
+    EXPECT_EQ(x, y) << i;
+  }
+  EXPECT_EQ(a["tests"]["B"]["iecf"]["rating"], b["tests"]["B"]["iecf"]["rating"]);
+  EXPECT_TRUE(a["tests"]["A"]["gda"].contains("rmse_vs_smoother_deg"));
+  ASSERT_EQ(a["reference_quality"].size(), 2u);
+  EXPECT_EQ(a["reference_quality"][0]["trial"], "A");
+  // CSV: header + one row per run; Markdown: the ratings table.
+  const std::string csv = ReadText(dir_ + "/j1/results.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 13);
+  EXPECT_NE(ReadText(dir_ + "/j1/results.md").find("| test | smoother | gda | iecf |"),
+            std::string::npos);
+  const std::string html = ReadText(dir_ + "/j1/report.html");
+  const std::vector<std::string> ids = NonEmptyPlots(html);
+  for (const char* id : {"paper_headline", "paper_quality", "test_A_field", "test_A_yaw",
+                         "test_A_yaw_error", "test_A_tilt_error", "test_B_field"}) {
+    EXPECT_TRUE(Has(ids, id)) << id;
+  }
+  EXPECT_NE(html.find("Test A (seed 1)"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+}
+
+TEST_F(EvalCliTest, ReportOfOneSmoothedLog) {
+  const std::string imu = std::string(MIMU_SOURCE_DIR) + "/data/broad_excerpt/imu.csv";
+  const RunResult s =
+      RunMimu(dir_, "smooth --input '" + imu + "' --out s.csv --summary s.json --covariance c.csv");
+  ASSERT_EQ(s.code, 0) << s.err;
+  const RunResult r = RunMimu(dir_, "report --trajectory s.csv --imu '" + imu +
+                                        "' --summary s.json --covariance c.csv --out r.html");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string html = ReadText(dir_ + "/r.html");
+  const std::vector<std::string> ids = NonEmptyPlots(html);
+  for (const char* id : {"euler", "sigma", "gyro_bias", "field", "flags"}) {
+    EXPECT_TRUE(Has(ids, id)) << id;
+  }
+  EXPECT_NE(html.find("field_magnitude"), std::string::npos);  // the summary's table
+  // A trajectory of another log: refused, naming the file, nothing written.
+  std::ofstream(dir_ + "/short.csv") << "t,qw,qx,qy,qz\n0,1,0,0,0\n0.1,1,0,0,0\n";
+  const RunResult bad =
+      RunMimu(dir_, "report --trajectory short.csv --imu '" + imu + "' --out bad.html");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.err.find("short.csv"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("not on the IMU log's timestamps"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/bad.html"));
+}
+
+TEST_F(EvalCliTest, EvaluateBroadOutDirAgreesWithScoreByHand) {
+  constexpr char kTrial[] = "07_undisturbed_fast_rotation_B";
+  MIMU_SKIP_WITHOUT_BROAD(kTrial);
+  const std::string mat = mimu::testing::BroadTrialPath(kTrial);
+  const RunResult r = RunMimu(dir_, "evaluate broad --dir '" + mimu::testing::BroadDir() +
+                                        "' --trials 07_ --methods smoother,iecf,ekf --reference "
+                                        "both --aligned --quiet --out-dir out");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(ReadText(dir_ + "/out/results.json"));
+  EXPECT_EQ(j["kind"], "broad");
+  const nlohmann::json& t = j["trials"][kTrial];
+  for (const char* m : {"smoother", "iecf", "ekf"}) {
+    ASSERT_TRUE(t.contains(m)) << m;
+    EXPECT_TRUE(t[m].contains("total_rmse_deg"));
+    EXPECT_TRUE(t[m].contains("runtime_s"));
+  }
+  EXPECT_TRUE(t["iecf"].contains("vs_smoother"));
+  EXPECT_TRUE(t["iecf"].contains("vs_aligned_optical"));
+  // Groups from the dataset's trials.json: 07 is in "fast" and "rotation".
+  EXPECT_EQ(j["groups"]["fast"]["iecf"]["trials"], 1);
+  EXPECT_DOUBLE_EQ(j["groups"]["rotation"]["iecf"]["total_rmse_deg"].get<double>(),
+                   t["iecf"]["total_rmse_deg"].get<double>());
+  ASSERT_EQ(j["reference_quality_aligned"].size(), 1u);
+  // The same figure by hand: convert, filter, score.
+  ASSERT_EQ(RunMimu(dir_, "convert --input '" + mat + "' --out-dir trial").code, 0);
+  ASSERT_EQ(RunMimu(dir_, "filter --method iecf --input trial/imu.csv --out iecf.csv").code, 0);
+  const RunResult sc = RunMimu(
+      dir_, "score --estimate iecf.csv --reference trial/reference.csv --imu trial/imu.csv --json");
+  ASSERT_EQ(sc.code, 0) << sc.err;
+  const nlohmann::json by_hand = nlohmann::json::parse(sc.out);
+  EXPECT_NEAR(by_hand["total_rmse_deg"].get<double>(), t["iecf"]["total_rmse_deg"].get<double>(),
+              1e-6);
+  const std::vector<std::string> ids = NonEmptyPlots(ReadText(dir_ + "/out/report.html"));
+  for (const char* id :
+       {"broad_total", "quality_as_given", "quality_aligned",
+        "07_undisturbed_fast_rotation_B_field", "07_undisturbed_fast_rotation_B_heading"}) {
+    EXPECT_TRUE(Has(ids, id)) << id;
+  }
+  EXPECT_NE(ReadText(dir_ + "/out/results.csv").find(std::string(kTrial) + ",iecf,smoother,"),
+            std::string::npos);
 }
 
 TEST_F(EvalCliTest, BadArgumentsAreOneLineErrors) {

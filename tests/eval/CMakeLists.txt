@@ -7,4 +7,5 @@ mimu_add_test(eval_tests
     paper_tests_test.cc
     filter_config_test.cc
     reference_quality_test.cc
+    report_test.cc
   LIBS mimu_eval)

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <limits>
+#include <set>
 #include <string>
 
 #include "core/conventions.h"
@@ -237,12 +238,27 @@ TEST(PaperEvaluationTest, EverySeedAndMethodOnce) {
   spec.tests = {"B"};
   spec.methods = {"gda", "iecf"};
   spec.seeds = {1, 2};
-  int simulations = 0;
-  spec.progress = [&simulations](const std::string& msg) {
-    if (msg.find("simulating") != std::string::npos) ++simulations;
+  int units = 0, estimates = 0;
+  std::set<uint64_t> simulated_seeds;
+  spec.progress = [&units](const std::string& msg) { ++units; };
+  spec.on_estimate = [&](const sim::SimOutput& sim, const std::string&, const Trajectory&) {
+    ++estimates;
+    simulated_seeds.insert(sim.seed);
   };
   const PaperEvaluation e = EvaluatePaperTests(spec);
-  EXPECT_EQ(simulations, 2);  // one per (test, seed), shared by the methods
+  EXPECT_EQ(units, 2);  // one progress line per (test, seed), its simulation shared
+  EXPECT_EQ(estimates, 4);
+  EXPECT_EQ(simulated_seeds, std::set<uint64_t>({1, 2}));
+  // On two threads: the same numbers in the same order.
+  spec.jobs = 2;
+  const PaperEvaluation e2 = EvaluatePaperTests(spec);
+  ASSERT_EQ(e2.results.size(), e.results.size());
+  for (size_t i = 0; i < e.results.size(); ++i) {
+    EXPECT_EQ(e2.results[i].method, e.results[i].method);
+    EXPECT_EQ(e2.results[i].seed, e.results[i].seed);
+    EXPECT_EQ(e2.results[i].headline_deg, e.results[i].headline_deg);
+    EXPECT_EQ(e2.results[i].accuracy.all.yaw_deg, e.results[i].accuracy.all.yaw_deg);
+  }
   ASSERT_EQ(e.results.size(), 4u);
   ASSERT_EQ(e.summaries.size(), 2u);
   const PaperTestSummary* iecf = e.Find("B", "iecf");
