@@ -38,6 +38,20 @@ class EvalCliTest : public ::testing::Test {
   std::string dir_;
 };
 
+/// Every plot of a report page drew data; returns the ids.
+std::vector<std::string> NonEmptyPlots(const std::string& html) {
+  std::vector<std::string> ids;
+  for (const auto& [id, marks] : testing::PlotMarks(html)) {
+    EXPECT_GT(marks, 0) << "plot " << id << " is empty";
+    ids.push_back(id);
+  }
+  return ids;
+}
+
+bool Has(const std::vector<std::string>& v, const std::string& x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
 TEST_F(EvalCliTest, HelpListsTheSubcommands) {
   for (const char* cmd : {"demo", "evaluate", "evaluate broad", "evaluate paper"}) {
     const RunResult h = RunMimu(dir_, std::string(cmd) + " --help");
@@ -78,12 +92,28 @@ TEST_F(EvalCliTest, DemoRunsAndWritesItsOutputs) {
   EXPECT_EQ(summary["broad_excerpt"]["methods"].size(), 7u);
   EXPECT_TRUE(std::filesystem::exists(out + "/broad_excerpt/smoother.csv"));
   EXPECT_LT(summary["total_time_s"].get<double>(), 30.0);
+  // The alignment step: the simulated mocap carried onto the IMU within a degree of the truth.
+  EXPECT_TRUE(std::filesystem::exists(out + "/sim/alignment.json"));
+  EXPECT_LT(summary["simulated"]["alignment"]["errors"]["reference_rms_deg"].get<double>(), 1.0);
+  EXPECT_TRUE(methods[0]["vs_aligned_mocap"]["total_rmse_deg"].is_number());
+  // The report, named at the end of the output, with the simulated and the real-data plots.
+  EXPECT_NE(r.out.find("Open the report: " + summary["report"].get<std::string>()),
+            std::string::npos)
+      << r.out;
+  const std::vector<std::string> ids = NonEmptyPlots(ReadText(out + "/report.html"));
+  for (const char* id : {"paper_headline", "test_E30_field", "test_E30_yaw_error", "broad_total",
+                         "broad_excerpt_heading"}) {
+    EXPECT_TRUE(Has(ids, id)) << id;
+  }
 }
 
 TEST_F(EvalCliTest, DemoDefaultOutputDirectory) {
   const RunResult r = RunMimu(dir_, "demo --scenario B");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir_ + "/mimu_demo_out/summary.json"));
+  // B is static: the alignment cannot be determined, and the demo says so instead of failing.
+  EXPECT_NE(r.out.find("mocap alignment: not determined by this test"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/mimu_demo_out/sim/alignment.json"));
 }
 
 TEST_F(EvalCliTest, EvaluatePaperPrintsARating) {
@@ -154,20 +184,6 @@ TEST_F(EvalCliTest, EvaluateBroadReferenceQualityOnOneTrial) {
                                           "' --trials 07_ --methods ekf --reference smoother");
   EXPECT_NE(one.code, 0);
   EXPECT_NE(one.err.find("at least two filters"), std::string::npos) << one.err;
-}
-
-/// Every plot of a report page drew data; returns the ids.
-std::vector<std::string> NonEmptyPlots(const std::string& html) {
-  std::vector<std::string> ids;
-  for (const auto& [id, marks] : testing::PlotMarks(html)) {
-    EXPECT_GT(marks, 0) << "plot " << id << " is empty";
-    ids.push_back(id);
-  }
-  return ids;
-}
-
-bool Has(const std::vector<std::string>& v, const std::string& x) {
-  return std::find(v.begin(), v.end(), x) != v.end();
 }
 
 TEST_F(EvalCliTest, EvaluatePaperOutDirAndJobs) {
