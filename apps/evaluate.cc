@@ -48,6 +48,7 @@ struct BroadCliOptions {
   std::string trials;  // substring filter on trial names
   bool aligned = false;
   std::string reference = "optical";  // optical | smoother | both
+  std::string align_world = "imu";    // imu | smoother: the optical world's rotation from
 };
 
 struct PaperCliOptions {
@@ -208,8 +209,11 @@ void RunBroadCommand(const BroadCliOptions& o) {
     std::vector<io::BroadTrial> aligned_trials;
     if (o.aligned) {
       aligned_trials.resize(trials.size());
-      ParallelFor(static_cast<int>(trials.size()), jobs,
-                  [&](int i) { aligned_trials[i] = eval::WithAlignedOpticalReference(trials[i]); });
+      ParallelFor(static_cast<int>(trials.size()), jobs, [&](int i) {
+        aligned_trials[i] = eval::WithAlignedOpticalReference(
+            trials[i], nullptr,
+            o.align_world == "smoother" ? &smoothed.at(trials[i].name) : nullptr);
+      });
     }
     for (size_t m = 0; m < o.m.methods.size(); ++m) {
       if (o.m.methods[m] == "smoother") continue;
@@ -249,8 +253,10 @@ void RunBroadCommand(const BroadCliOptions& o) {
     if (o.aligned) {
       std::cout << "The same with the optical reference aligned into the IMU's earth frame by "
                    "the toolkit's mocap alignment (cluster-to-IMU rotation and lag from the gyro, "
-                   "world tilt from the accelerometer, heading from the magnetometer; one "
-                   "alignment per trial, the filters scored as given):\n\n"
+                << (o.align_world == "imu"
+                        ? "world tilt from the accelerometer, heading from the magnetometer"
+                        : "world from the smoother's estimate")
+                << "; one alignment per trial, the filters scored as given):\n\n"
                 << eval::FormatReferenceQuality(results.quality_aligned) << "\n";
     }
   }
@@ -377,6 +383,12 @@ void Register(CLI::App& app) {
                 "what the filters are scored against: the optical reference, the smoother's "
                 "estimate, or both, with the rank agreement of the two (reference quality)")
       ->check(CLI::IsMember({"optical", "smoother", "both"}))
+      ->capture_default_str();
+  b->add_option("--align-world", broad->align_world,
+                "with --reference smoother|both and --aligned: the optical world's rotation to "
+                "the earth from the IMU (accelerometer tilt, magnetometer heading) or from the "
+                "smoother's estimate (the mocap alignment's from-trajectory world)")
+      ->check(CLI::IsMember({"imu", "smoother"}))
       ->capture_default_str();
   AddMethodOptions(b, &broad->m);
   b->callback([broad] { RunBroadCommand(*broad); });

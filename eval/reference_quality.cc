@@ -65,13 +65,16 @@ io::BroadTrial WithSmootherReference(const io::BroadTrial& trial, const Trajecto
 }
 
 io::BroadTrial WithAlignedOpticalReference(const io::BroadTrial& trial,
-                                           calib::AlignmentResult* alignment) {
+                                           calib::AlignmentResult* alignment,
+                                           const Trajectory* world) {
   MocapLog optical;
   optical.t = trial.reference.t;
   optical.q_wxyz = trial.reference.q_wxyz;
   calib::AlignmentResult r;
   try {
-    r = calib::AlignMocap(trial.imu, optical);
+    calib::AlignmentParams params;
+    if (world != nullptr) params.world_source = calib::WorldSource::kFromTrajectory;
+    r = calib::AlignMocap(trial.imu, optical, params, world);
   } catch (const Error& e) {
     throw Error(trial.name + ": aligning the optical reference: " + e.what());
   }

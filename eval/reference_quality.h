@@ -30,14 +30,17 @@ double SpearmanRho(const std::vector<double>& a, const std::vector<double>& b);
 io::BroadTrial WithSmootherReference(const io::BroadTrial& trial, const Trajectory& smoothed);
 
 /// `trial` with its optical reference carried into the IMU's earth frame by the toolkit's own
-/// mocap alignment (calib::AlignMocap with default params, the optical orientation taken as the
-/// marker cluster's): the cluster-to-IMU rotation and the time offset from the gyro, the
-/// optical world's tilt from the accelerometer and its heading from the magnetometer's clean
-/// samples. One constant rotation per frame and one lag per trial, whatever the estimate; the
+/// mocap alignment (calib::AlignMocap, the optical orientation taken as the marker cluster's):
+/// the cluster-to-IMU rotation and the time offset from the gyro, and the optical world's
+/// rotation to the earth either from the IMU (`world` null: tilt from the accelerometer,
+/// heading from the magnetometer's clean samples) or from a trajectory on the IMU timestamps
+/// (`world`, e.g. the smoother's estimate: the chordal mean rotation between the two). One
+/// constant rotation per frame and one lag per trial, whatever the estimate scored; the
 /// movement mask kept. `alignment` (optional) receives the fit. Throws mimu::Error naming the
 /// trial when the alignment refuses.
 io::BroadTrial WithAlignedOpticalReference(const io::BroadTrial& trial,
-                                           calib::AlignmentResult* alignment = nullptr);
+                                           calib::AlignmentResult* alignment = nullptr,
+                                           const Trajectory* world = nullptr);
 
 struct ReferenceQualityRow {
   std::string trial;                  ///< BROAD trial, or paper test

@@ -93,8 +93,12 @@ void WritePlotFiles(const Plot& p, const std::string& data, const std::string& s
       << "set style fill solid 0.85 border -1\n"
       << "set boxwidth 0.9\n"
       << "set yrange [0:*]\n"
-      << "set xtics rotate by -35 scale 0\n"
-      << "set bmargin 9\n";
+      << "set xtics rotate by -35 scale 0\n";
+    // Room for the rotated labels: their height, in character heights, is about a third of
+    // their length (sin 35° times the width-to-height ratio of a character).
+    size_t longest = 1;
+    for (const std::string& c : p.categories) longest = std::max(longest, c.size());
+    s << "set bmargin " << 3 + static_cast<int>(0.33 * static_cast<double>(longest)) << "\n";
     for (size_t c = 0; c < p.categories.size(); ++c) {
       d << '"' << p.categories[c] << '"';
       for (const Series& x : p.series) {
