@@ -32,6 +32,8 @@ if(MIMU_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+# The Python module mimukit (optional: skipped with a message without pybind11 and numpy).
+add_subdirectory(python)
 if(MIMU_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

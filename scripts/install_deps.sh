@@ -2,9 +2,12 @@
 # Installs the Debian packages mimukit builds against. Does nothing when all are present.
 # Runs `apt-get update` once, only when something is missing.
 set -euo pipefail
+# pybind11-dev, python3-dev, python3-numpy, python3-pytest: the Python module mimukit (python/)
+# and its tests; without them the build skips the module with a message.
 PKGS=(cmake g++ make pkg-config ccache
       libceres-dev libeigen3-dev libsuitesparse-dev libgoogle-glog-dev
-      libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libmatio-dev)
+      libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libmatio-dev
+      pybind11-dev python3-dev python3-numpy python3-pytest)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
