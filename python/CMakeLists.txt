@@ -68,7 +68,7 @@ if(MIMU_BUILD_TESTS)
   else()
     # One ctest entry per test file, so ctest -j runs them side by side. -p no:cacheprovider:
     # pytest writes no .pytest_cache into the source tree.
-    foreach(name IN ITEMS io simulate filter smooth calibrate align score errors)
+    foreach(name IN ITEMS io simulate filter smooth calibrate align score errors readme)
       add_test(NAME python_${name}
                COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
                        ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${name}.py)
