@@ -23,25 +23,20 @@ if(Python_FOUND)
     endif()
   endif()
 else()
-  set(_mimu_py_missing "the Python 3 headers (Debian: python3-dev)")
+  set(_mimu_py_missing "Python 3 with its headers (Debian: python3-dev)")
 endif()
 
-if(_mimu_py_missing STREQUAL "")
-  set(_mimu_py_default ON)
-else()
-  set(_mimu_py_default OFF)
-endif()
-option(MIMU_BUILD_PYTHON "Build the Python module mimukit (needs pybind11 and numpy)"
-       ${_mimu_py_default})
+# ON (the default): build the module when pybind11 and numpy are there, else skip it with a
+# message; it is not cached as OFF when they are missing, so installing them and re-running
+# cmake builds it. OFF: never build it.
+option(MIMU_BUILD_PYTHON "Build the Python module mimukit when pybind11 and numpy are found" ON)
 if(NOT MIMU_BUILD_PYTHON)
-  if(NOT _mimu_py_missing STREQUAL "")
-    message(STATUS "mimukit: Python module not built: missing ${_mimu_py_missing}; install it "
-                   "(or run scripts/install_deps.sh) and re-run cmake")
-  endif()
   return()
 endif()
 if(NOT _mimu_py_missing STREQUAL "")
-  message(FATAL_ERROR "MIMU_BUILD_PYTHON is ON but ${_mimu_py_missing} is missing")
+  message(STATUS "mimukit: Python module not built: missing ${_mimu_py_missing}; install it "
+                 "(or run scripts/install_deps.sh) and re-run cmake")
+  return()
 endif()
 message(STATUS "mimukit: Python module for ${Python_EXECUTABLE} (${Python_VERSION})")
 
@@ -57,7 +52,7 @@ target_compile_definitions(_mimukit PRIVATE MIMU_VERSION="${PROJECT_VERSION}")
 target_link_libraries(_mimukit PRIVATE mimu_core mimu_sim mimu_filters mimu_calib mimu_smoother
                                        mimu_eval)
 set_target_properties(_mimukit PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${MIMU_PYTHON_DIR}/mimukit)
-configure_file(mimukit/__init__.py ${MIMU_PYTHON_DIR}/mimukit/__init__.py COPYONLY)
+configure_file(mimukit/__init__.py ${MIMU_PYTHON_DIR}/mimukit/__init__.py @ONLY)
 
 if(MIMU_BUILD_TESTS)
   execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest"

@@ -4,6 +4,20 @@ The functions are those of the compiled extension mimukit._mimukit (pybind11); s
 docstring (help(mimukit)) for the data conventions: numpy arrays in SI units, quaternions
 [w, x, y, z] as q_earth_imu with the earth frame ENU.
 """
+# The interpreter CMake built the extension for (python/CMakeLists.txt fills it in).
+_BUILT_FOR = "@Python_EXECUTABLE@ (Python @Python_VERSION@)"
+
+try:
+    import numpy as _numpy  # noqa: F401  (the extension's arrays are numpy arrays)
+except ImportError as _e:
+    raise ImportError(f"mimukit needs numpy in this interpreter (Debian: python3-numpy); it was "
+                      f"built for {_BUILT_FOR}") from _e
+try:
+    from . import _mimukit as _extension  # noqa: F401
+except ImportError as _e:
+    raise ImportError(f"mimukit's extension does not load in this interpreter; it was built for "
+                      f"{_BUILT_FOR}: {_e}") from _e
+
 from ._mimukit import (  # noqa: F401
     Error,
     ImuCheckWarning,
