@@ -674,30 +674,27 @@ CLI prints after "mimu: error: ". An IMU log's plausibility findings (units, gap
 are issued as mimukit.ImuCheckWarning, or raise with strict=True (the CLI's --strict).
 )";
 
-constexpr char kReadImuDoc[] = R"(read_imu(path) -> IMU log dict
+constexpr char kReadImuDoc[] =
+    R"(The IMU log dict of an imu.csv or of the IMU part of a BROAD .mat (t_k = k / sampling_rate), read
+as `mimu`'s --input.)";
 
-Reads an imu.csv or the IMU part of a BROAD .mat (t_k = k / sampling_rate), as `mimu`'s --input.)";
+constexpr char kReadTrajectoryDoc[] =
+    R"(The trajectory dict of a trajectory CSV (t, qw..qz, optional gyr_bias_x..z, named columns), read
+as `mimu score` reads it.)";
 
-constexpr char kReadTrajectoryDoc[] = R"(read_trajectory(path) -> trajectory dict
+constexpr char kReadMocapDoc[] =
+    R"(The mocap log dict of a mocap CSV (t, optional qw..qz, optional m<k>_x/_y/_z), read as
+`mimu align --mocap` reads it.)";
 
-Reads a trajectory CSV (t, qw..qz, optional gyr_bias_x..z, named columns), as `mimu score`.)";
-
-constexpr char kReadMocapDoc[] = R"(read_mocap(path) -> mocap log dict
-
-Reads a mocap CSV (t, optional qw..qz, optional m<k>_x/_y/_z), as `mimu align --mocap`.)";
-
-constexpr char kReadBroadDoc[] = R"(read_broad(path, first_sample=0, num_samples=0) -> dict
-
-A BROAD trial (.mat; Laidig et al. 2021, CC BY 4.0) as `mimu convert` reads it:
+constexpr char kReadBroadDoc[] =
+    R"(A BROAD trial (.mat; Laidig et al. 2021, CC BY 4.0) as `mimu convert` reads it:
 {"name": file stem, "sampling_rate_hz": float, "imu": IMU log (t_k = k / rate; rad/s, m/s², µT),
  "reference": trajectory (optical q_earth_imu on the IMU timestamps, NaN rows where the markers
  were lost, column "movement" 1 where errors are evaluated), "opt_pos": (N,3) m}.
 first_sample / num_samples (0 = to the end) cut an excerpt that keeps t_k = k / rate.)";
 
 constexpr char kSimulateDoc[] =
-    R"(simulate(scenario, seed=1, duration=None, params=None, **kwargs) -> dict
-
-`mimu simulate` without the files: scenario one of mimukit.SCENARIOS (tests A-E of Fan et al.
+    R"(`mimu simulate` without the files: scenario one of mimukit.SCENARIOS (tests A-E of Fan et al.
 2018, "calibration", "alignment"); seed the random seed (same seed = same sensor and rig);
 duration in s (None: the scenario's); params / kwargs the --params sections (rate_hz, motion,
 gyroscope, accelerometer, magnetometer, field, mocap, scenario; the section "scenario" only
@@ -708,25 +705,19 @@ Returns {"imu": raw IMU log (imu.csv), "mocap": mocap log (mocap.csv), "truth": 
 alignment, sensor errors, events, effective params)}.)";
 
 constexpr char kApplyCalibrationDoc[] =
-    R"(apply_calibration(imu, calibration, strict=False) -> IMU log dict
-
-`mimu apply-calibration`: the calibrated copy of a raw log,
+    R"(`mimu apply-calibration`: the calibrated copy of a raw log,
 gyr = S_g (gyr_raw - b_g), acc = S_a (acc_raw - b_a), mag = R_imu_mag A (mag_raw - b).
 The input is not modified.)";
 
 constexpr char kCalibrateDoc[] =
-    R"(calibrate(imu, mag_fit="auto", no_gyro=False, no_mag=False, no_acc=False, gyro_scale=False, strict=False, params=None, **kwargs) -> dict
-
-`mimu calibrate`: magnetometer hard/soft iron, rotation to the IMU and dip; accelerometer bias
+    R"(`mimu calibrate`: magnetometer hard/soft iron, rotation to the IMU and dip; accelerometer bias
 and scale from static poses; gyroscope bias (and with gyro_scale=True its scale). mag_fit and
 the flags are the CLI's options; params / kwargs the --params keys (static_poses, magnetometer,
 gyroscope_scale, accelerometer). Returns the calib.json dict, which filter(), smooth(),
 align() and apply_calibration() take as calibration=. Raises mimukit.Error on a refusal.)";
 
 constexpr char kFilterDoc[] =
-    R"(filter(imu, method, calibration=None, strict=False, params=None, **kwargs) -> trajectory dict
-
-`mimu filter`: one online filter over the log. method one of mimukit.FILTER_METHODS ("gda",
+    R"(`mimu filter`: one online filter over the log. method one of mimukit.FILTER_METHODS ("gda",
 "iecf", "iecf6", "dlkf", "ekf", "mahony"); calibration applied first (its field magnitude and
 dip become the filter's mag_reference unless the params set it); params / kwargs the --params
 keys ("preset": "paper" | "broad", "init_average_s", and the method's fields; `mimu params
@@ -734,9 +725,7 @@ filter --method M`). Returns q_earth_imu per sample, gyr_bias (rad/s) and the 0/
 mag_rejected and acc_rejected.)";
 
 constexpr char kSmoothDoc[] =
-    R"(smooth(imu, calibration=None, strict=False, params=None, **kwargs) -> dict
-
-`mimu smooth`: the Ceres batch smoother over the whole log. calibration applied first (and the
+    R"(`mimu smooth`: the Ceres batch smoother over the whole log. calibration applied first (and the
 magnetometer self-calibration then off); params / kwargs the --params keys (`mimu params
 smoother`; compute_covariance=True is the CLI's --covariance).
 Returns {"trajectory": q_earth_imu per sample, gyr_bias (rad/s), mag_disturbed,
@@ -744,9 +733,7 @@ mag_compensated, acc_disturbed, rest; "summary": the --summary JSON (with "input
 "params"); "knot_t": (K,) s; "knot_covariance": (K,3,3) rad², earth frame, when computed}.)";
 
 constexpr char kAlignDoc[] =
-    R"(align(imu, mocap, calibration=None, estimate_drift=False, time_offset_guess=None, world_trajectory=None, strict=False, params=None, **kwargs) -> dict
-
-`mimu align`: the marker cluster's rotation to the IMU, the time offset (t_mocap = (1 + drift)
+    R"(`mimu align`: the marker cluster's rotation to the IMU, the time offset (t_mocap = (1 + drift)
 t_imu + offset) and optionally the clock drift, the gyro bias, and the mocap world's rotation
 to ENU. estimate_drift / time_offset_guess (s) are the CLI's --estimate-drift /
 --time-offset-guess; params / kwargs the --params keys (orientation_from, markers, body,
@@ -756,9 +743,7 @@ Returns the alignment.json dict plus "reference": the mocap as q_earth_imu on th
 timestamps (--reference; NaN rows: gaps).)";
 
 constexpr char kScoreDoc[] =
-    R"(score(estimate, reference, imu=None, mask="auto", remove_heading_offset=False, remove_time_offset=False, aligned=False, strict=False) -> dict
-
-`mimu score --json`: BROAD's total / heading / inclination RMSEs and the paper's roll / pitch /
+    R"(`mimu score --json`: BROAD's total / heading / inclination RMSEs and the paper's roll / pitch /
 yaw RMSEs (deg), overall and split static / dynamic at 20 °/s, of an estimate against a
 reference resampled onto the estimate's timestamps. mask "movement" (the reference's column
 movement == 1), "all", or "auto" (movement when present); imu the gyro log on the estimate's
