@@ -141,6 +141,7 @@ nlohmann::json PaperTestResult::ToJson() const {
                       {"headline_deg", NumberOrNull(headline_deg)},
                       {"rating", RatingName(rating)}};
   if (scored_vs_smoother) j["accuracy_vs_smoother"] = accuracy_vs_smoother.ToJson();
+  if (std::isfinite(convergence_s)) j["convergence_s"] = convergence_s;
   if (has_window) {
     j["window_s"] = {window_t0, window_t1};
     j["deviation"] = deviation.ToJson();
@@ -186,6 +187,32 @@ sim::SimOutput SimulatePaperTest(const std::string& test, uint64_t seed,
 
 ImuLog CalibratedLog(const sim::SimOutput& sim) { return sim.true_calibration.Apply(sim.imu); }
 
+namespace {
+
+/// Test D's convergence time (PaperTestResult::convergence_s) over [t0, t1].
+double YawConvergence(const Trajectory& est, double t0, double t1) {
+  constexpr double kFraction = 0.9;    // of the largest deviation
+  constexpr double kMinMoveDeg = 0.1;  // below: the yaw did not follow the disturbance
+  std::vector<int> in;
+  for (int k = 0; k < est.size(); ++k) {
+    if (est.t[k] >= t0 && est.t[k] <= t1 && !est.q_wxyz.row(k).hasNaN()) in.push_back(k);
+  }
+  if (in.size() < 2) return kNaN;
+  const double y0 = QuatToEulerZyx(est.q(in.front()))[2];
+  auto dev = [&](int k) {
+    return std::abs(WrapAngle(QuatToEulerZyx(est.q(k))[2] - y0)) * kRadToDeg;
+  };
+  double peak = 0.0;
+  for (int k : in) peak = std::max(peak, dev(k));
+  if (peak < kMinMoveDeg) return kNaN;
+  for (int k : in) {
+    if (dev(k) >= kFraction * peak) return est.t[k] - est.t[in.front()];
+  }
+  return kNaN;
+}
+
+}  // namespace
+
 PaperTestResult ScorePaperTest(const sim::SimOutput& sim, const Trajectory& estimate,
                                const PaperTestOptions& options) {
   const std::string test = sim::ScenarioName(sim.scenario);
@@ -218,6 +245,8 @@ PaperTestResult ScorePaperTest(const sim::SimOutput& sim, const Trajectory& esti
     r.deviation = MaxEulerDeviation(estimate, r.window_t0, r.window_t1);
     r.truth_deviation = MaxEulerDeviation(sim.truth, r.window_t0, r.window_t1);
     for (int i = 0; i < 3; ++i) max_dev[i] = r.deviation.max_abs_deg[i];
+    if (sim.scenario == sim::Scenario::kD)
+      r.convergence_s = YawConvergence(estimate, r.window_t0, r.window_t1);
   }
   r.headline_deg = HeadlineFrom(r.headline, rmse_all, max_dev);
   r.rating = RateError(r.headline_deg);
@@ -282,6 +311,7 @@ nlohmann::json PaperTestSummary::ToJson() const {
                       {"rating", RatingName(rating)}};
   if (headline != Headline::kMaxRmse) j["max_deviation_deg"] = AnglesJson(max_deviation);
   if (rmse_vs_smoother[0].n > 0) j["rmse_vs_smoother_deg"] = AnglesJson(rmse_vs_smoother);
+  if (convergence_s.n > 0) j["convergence_s"] = MeanSdJson(convergence_s);
   return j;
 }
 
@@ -291,7 +321,7 @@ PaperTestSummary SummarizeSeeds(const std::vector<PaperTestResult>& results) {
   s.test = results[0].test;
   s.method = results[0].method;
   s.headline = results[0].headline;
-  std::vector<double> all[3], stat[3], dyn[3], dev[3], vs_smoother[3], runtime;
+  std::vector<double> all[3], stat[3], dyn[3], dev[3], vs_smoother[3], runtime, convergence;
   for (const auto& r : results) {
     CHECK_EQ(r.test, s.test);
     CHECK_EQ(r.method, s.method);
@@ -312,6 +342,7 @@ PaperTestSummary SummarizeSeeds(const std::vector<PaperTestResult>& results) {
       vs_smoother[2].push_back(r.accuracy_vs_smoother.all.yaw_deg);
     }
     runtime.push_back(r.runtime_s);
+    convergence.push_back(r.convergence_s);
   }
   double mean_all[3], mean_dev[3];
   for (int i = 0; i < 3; ++i) {
@@ -324,6 +355,7 @@ PaperTestSummary SummarizeSeeds(const std::vector<PaperTestResult>& results) {
     mean_dev[i] = s.max_deviation[i].mean;
   }
   s.runtime_s = MeanAndSd(runtime);
+  s.convergence_s = MeanAndSd(convergence);
   s.headline_deg = HeadlineFrom(s.headline, mean_all, mean_dev);
   s.rating = RateError(s.headline_deg);
   return s;
@@ -512,6 +544,11 @@ std::vector<TextTable> PaperFiguresTables(const PaperEvaluation& e) {
     const sim::Scenario scenario = sim::ParsePaperTest(test);
     if (HeadlineOf(scenario) != Headline::kMaxRmse) {
       add_angles("max deviation", &PaperTestSummary::max_deviation);
+    }
+    if (scenario == sim::Scenario::kD) {
+      add(
+          "yaw 90 % time [s]", [](const PaperTestSummary& s) { return s.convergence_s; },
+          kDegDecimals);
     }
     if (scenario == sim::Scenario::kA) {
       add_angles("RMSE static", &PaperTestSummary::rmse_static);

@@ -126,6 +126,11 @@ struct PaperTestResult {
   double window_t0 = 0.0, window_t1 = 0.0;
   EulerDeviation deviation;        ///< of the estimate
   EulerDeviation truth_deviation;  ///< of the truth (≈ 0: the sensor is static)
+  /// Test D (Section 4.4: "the convergence speeds of EKF and GDA are faster"): seconds from the
+  /// disturbance onset until the yaw first deviates by 90 % of its largest deviation over the
+  /// window; NaN when that deviation is below 0.1° (the estimate did not follow the field) or
+  /// for the other tests.
+  double convergence_s = std::numeric_limits<double>::quiet_NaN();
   Headline headline = Headline::kMaxRmse;
   double headline_deg = std::numeric_limits<double>::quiet_NaN();
   Rating rating = Rating::kUndefined;
@@ -187,6 +192,7 @@ struct PaperTestSummary {
   /// [roll, pitch, yaw] max deviation over the disturbance window (deg; B, C, D).
   MeanSd max_deviation[3];
   MeanSd runtime_s;
+  MeanSd convergence_s;  ///< test D (PaperTestResult::convergence_s), else n = 0
   /// [roll, pitch, yaw] RMSE (deg, all samples) against the smoother's estimate (n = 0 when
   /// not scored so).
   MeanSd rmse_vs_smoother[3];

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -218,6 +219,32 @@ TEST(PaperRunnerTest, YawStepInsideTheWindowIsTheDeviation) {
   EXPECT_EQ(r.rating, Rating::kPoor);
   const double f = (d.truth.t.array() >= kStep_s).cast<double>().mean();
   EXPECT_NEAR(r.accuracy.all.yaw_deg, kStepDeg * std::sqrt(f), kTol);
+  // A step reaches 90 % of itself at once: the convergence time is the step's delay after
+  // the window opens, to within a sample.
+  ASSERT_TRUE(r.has_window);
+  const double dt = d.truth.t[1] - d.truth.t[0];
+  EXPECT_NEAR(r.convergence_s, kStep_s - r.window_t0, 1.01 * dt);
+}
+
+TEST(PaperRunnerTest, ConvergenceTimeOfAYawRamp) {
+  // Test D's convergence: the yaw ramps by 10° over 20 s from the window's start and holds, so
+  // it first reaches 90 % (9°) 18 s after the onset. A static estimate has no convergence time.
+  const sim::SimOutput d = SimulatePaperTest("D", 2);
+  double t0 = 0.0, t1 = 0.0;
+  ASSERT_TRUE(DisturbanceWindow(d, &t0, &t1));
+  ASSERT_GT(t1 - t0, 25.0);
+  Trajectory ramp = d.truth;
+  for (int k = 0; k < ramp.size(); ++k) {
+    const double u = std::clamp((ramp.t[k] - t0) / 20.0, 0.0, 1.0);
+    ramp.set_q(k, (QuatFromYaw(10.0 * u * kDegToRad) * d.truth.q(k)).normalized());
+  }
+  const PaperTestResult r = RunPaperTest(d, [&ramp](const ImuLog&) { return ramp; });
+  const double dt = d.truth.t[1] - d.truth.t[0];
+  EXPECT_NEAR(r.convergence_s, 18.0, 2.0 * dt);
+  EXPECT_TRUE(std::isnan(RunPaperTest(d, [&d](const ImuLog&) { return d.truth; }).convergence_s));
+  // Only test D has one.
+  const sim::SimOutput b = SimulatePaperTest("B", 1);
+  EXPECT_TRUE(std::isnan(RunPaperTest(b, [&b](const ImuLog&) { return b.truth; }).convergence_s));
 }
 
 TEST(PaperRunnerTest, RejectsEstimatesOffTheLogTimestamps) {
