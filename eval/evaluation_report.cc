@@ -64,6 +64,8 @@ Plot Bars(const std::string& id, const std::string& title, const std::string& yl
   p.kind = Plot::Kind::kBars;
   p.categories = categories;
   p.height = 460;
+  // Wider with many categories (14 BROAD trials): about 12 px per bar, within the page.
+  p.width = std::clamp(static_cast<int>(categories.size()) * 90 + 250, 900, 1150);
   return p;
 }
 

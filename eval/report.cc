@@ -217,7 +217,7 @@ std::string Escape(const std::string& text) {
 std::string HtmlTable(const std::vector<std::vector<std::string>>& rows) {
   if (rows.empty()) return "";
   std::ostringstream h;
-  h << "<table>\n<thead><tr>";
+  h << "<div class=\"table\"><table>\n<thead><tr>";
   for (const std::string& c : rows[0]) h << "<th>" << Escape(c) << "</th>";
   h << "</tr></thead>\n<tbody>\n";
   for (size_t r = 1; r < rows.size(); ++r) {
@@ -225,7 +225,7 @@ std::string HtmlTable(const std::vector<std::vector<std::string>>& rows) {
     for (const std::string& c : rows[r]) h << "<td>" << Escape(c) << "</td>";
     h << "</tr>\n";
   }
-  h << "</tbody></table>\n";
+  h << "</tbody></table></div>\n";
   return h.str();
 }
 
@@ -248,6 +248,7 @@ std::string ReportHtml(const std::string& title, const std::string& subtitle,
     << "th:first-child,td:first-child{text-align:left}\n"
     << "th{background:#f0f0f0}\nsvg.plot{display:block;max-width:100%;height:auto;margin:0.6em 0}\n"
     << "nav a{margin-right:1em}\n.note{color:#555;font-size:0.9em}\n"
+    << "div.table{overflow-x:auto}\n"
     << "</style>\n</head>\n<body>\n<h1>" << Escape(title) << "</h1>\n<p class=\"note\">"
     << Escape(subtitle) << "</p>\n<nav>";
   for (size_t i = 0; i < sections.size(); ++i) {
