@@ -272,6 +272,19 @@ void RunBroadCommand(const BroadCliOptions& o) {
                eval::FormatNumber(run.total_runtime_s, 3)});
   }
   std::cout << rt.Format();
+  if (report) {
+    const std::string page = (std::filesystem::path(o.m.out_dir) / "report.html").string();
+    const std::string html =
+        eval::report::ReportHtml("mimukit: BROAD evaluation",
+                                 std::to_string(trials.size()) + " trial(s) in " + dir +
+                                     "; data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, "
+                                     "2021, CC BY 4.0",
+                                 series.Sections(results));
+    eval::WriteResultFiles(o.m.out_dir, eval::ResultsJson(results), eval::ResultsCsv(results),
+                           eval::ResultsMarkdown(results), html);
+    std::cout << "wrote " << o.m.out_dir << "/results.json, results.csv, results.md\n"
+              << "report: " << page << "\n";
+  }
   if (!o.m.json_out.empty()) {
     nlohmann::json j = {{"dir", dir}, {"runs", nlohmann::json::array()}};
     for (const auto& run : runs) {
@@ -286,18 +299,6 @@ void RunBroadCommand(const BroadCliOptions& o) {
     }
     io::WriteJsonFile(o.m.json_out, j);
     std::cout << "wrote " << o.m.json_out << "\n";
-  }
-  if (report) {
-    eval::WriteResultFiles(o.m.out_dir, eval::ResultsJson(results), eval::ResultsCsv(results),
-                           eval::ResultsMarkdown(results));
-    const std::string page = (std::filesystem::path(o.m.out_dir) / "report.html").string();
-    eval::report::WriteReport(page, "mimukit: BROAD evaluation",
-                              std::to_string(trials.size()) + " trial(s) in " + dir +
-                                  "; data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, "
-                                  "2021, CC BY 4.0",
-                              series.Sections(results));
-    std::cout << "wrote " << o.m.out_dir << "/results.json, results.csv, results.md\n"
-              << "report: " << page << "\n";
   }
 }
 
@@ -347,20 +348,21 @@ void RunPaperCommand(const PaperCliOptions& o) {
                  "same logs, and the mean absolute difference:\n\n"
               << eval::FormatReferenceQuality(quality, "truth");
   }
+  if (!o.m.out_dir.empty()) {
+    const std::string page = (std::filesystem::path(o.m.out_dir) / "report.html").string();
+    const std::string html =
+        eval::report::ReportHtml("mimukit: standardized tests A-E (Fan, Li, Liu 2018)",
+                                 "simulated, seeds 1-" + std::to_string(seeds) +
+                                     "; every log calibrated with the simulator's true calibration",
+                                 series.Sections(e));
+    eval::WriteResultFiles(o.m.out_dir, eval::ResultsJson(e), eval::ResultsCsv(e),
+                           eval::ResultsMarkdown(e), html);
+    std::cout << "wrote " << o.m.out_dir << "/results.json, results.csv, results.md\n"
+              << "report: " << page << "\n";
+  }
   if (!o.m.json_out.empty()) {
     io::WriteJsonFile(o.m.json_out, e.ToJson());
     std::cout << "wrote " << o.m.json_out << "\n";
-  }
-  if (!o.m.out_dir.empty()) {
-    eval::WriteResultFiles(o.m.out_dir, eval::ResultsJson(e), eval::ResultsCsv(e),
-                           eval::ResultsMarkdown(e));
-    const std::string page = (std::filesystem::path(o.m.out_dir) / "report.html").string();
-    eval::report::WriteReport(page, "mimukit: standardized tests A-E (Fan, Li, Liu 2018)",
-                              "simulated, seeds 1-" + std::to_string(seeds) +
-                                  "; every log calibrated with the simulator's true calibration",
-                              series.Sections(e));
-    std::cout << "wrote " << o.m.out_dir << "/results.json, results.csv, results.md\n"
-              << "report: " << page << "\n";
   }
 }
 

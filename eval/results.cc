@@ -192,7 +192,7 @@ std::string ResultsMarkdown(const PaperEvaluation& e) {
 }
 
 void WriteResultFiles(const std::string& dir, const nlohmann::json& json, const std::string& csv,
-                      const std::string& markdown) {
+                      const std::string& markdown, const std::string& html) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory: " + ec.message());
@@ -200,6 +200,7 @@ void WriteResultFiles(const std::string& dir, const nlohmann::json& json, const 
   io::WriteJsonFile((d / "results.json").string(), json);
   io::WriteFileAtomic((d / "results.csv").string(), csv);
   io::WriteFileAtomic((d / "results.md").string(), markdown);
+  io::WriteFileAtomic((d / "report.html").string(), html);
 }
 
 }  // namespace mimu::eval

@@ -49,9 +49,10 @@ nlohmann::json ResultsJson(const PaperEvaluation& e);
 std::string ResultsCsv(const PaperEvaluation& e);
 std::string ResultsMarkdown(const PaperEvaluation& e);
 
-/// Writes results.json, results.csv and results.md into `dir` (created), each atomically.
+/// Writes results.json, results.csv, results.md and report.html (`html`, already rendered, so
+/// that a failing plot leaves no file behind) into `dir` (created), each atomically.
 void WriteResultFiles(const std::string& dir, const nlohmann::json& json, const std::string& csv,
-                      const std::string& markdown);
+                      const std::string& markdown, const std::string& html);
 
 }  // namespace mimu::eval
 
