@@ -374,7 +374,7 @@ void Register(CLI::App& app) {
   auto broad = std::make_shared<BroadCliOptions>();
   CLI::App* b = cmd->add_subcommand(
       "broad", "Per-trial and mean BROAD RMSE (total/heading/inclination) per method");
-  b->add_option("--dir", broad->dir,
+  b->add_option("--dir,--data", broad->dir,
                 "directory of BROAD .mat trials (default $MIMU_BROAD_DIR, else "
                 "../shared/broad beside the checkout)");
   b->add_option("--trials", broad->trials, "only trials whose file name contains this");
