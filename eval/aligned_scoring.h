@@ -8,9 +8,12 @@
 #ifndef MIMU_EVAL_ALIGNED_SCORING_H_
 #define MIMU_EVAL_ALIGNED_SCORING_H_
 
+#include <string>
+
 #include "calib/alignment.h"
 #include "calib/time_offset.h"
 #include "core/types.h"
+#include "eval/metrics.h"
 
 namespace mimu::eval {
 
@@ -40,6 +43,27 @@ struct ScoringAlignment {
 ScoringAlignment AlignForScoring(const ImuLog& imu, const Trajectory& estimate,
                                  const Trajectory& reference, const Trajectory& source,
                                  const VecX& mask, const std::string& name);
+
+/// What `mimu score` (and the Python `score`) is asked: an estimate against a reference as read.
+struct ScoreRequest {
+  Trajectory estimate;
+  Trajectory reference;         ///< any timestamps: resampled onto the estimate's (slerp)
+  const ImuLog* imu = nullptr;  ///< optional; on the estimate's timestamps within 1e-9 s
+  std::string estimate_name, reference_name, imu_name;  ///< for messages
+  std::string mask = "auto";                            ///< auto | movement | all
+  bool remove_heading_offset = false;
+  bool remove_time_offset = false;
+  bool aligned = false;
+  /// Option names in messages: "--remove-time-offset" (CLI) or "remove_time_offset" (Python).
+  bool python_names = false;
+};
+
+/// The metrics of a ScoreRequest: the reference resampled onto the estimate, the movement mask
+/// (auto: when the reference has the column), the lag (and with `aligned` the constant
+/// rotations) removed on request, ω from the IMU's gyro when given, else from the reference.
+/// Throws mimu::Error on a bad mask name, an IMU log off the estimate's timestamps, a lag asked
+/// for without the IMU, or nothing to score.
+OrientationMetrics ScoreEstimate(const ScoreRequest& request);
 
 }  // namespace mimu::eval
 

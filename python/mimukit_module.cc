@@ -52,10 +52,6 @@ namespace {
 using io::Json;
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-/// Timestamps that went through decimal text may differ in the last digits only (as in
-/// apps/score.cc: --imu must be on the estimate's timestamps within this).
-constexpr double kSameTimestampTolerance_s = 1e-9;
-
 /// The Python classes created at import (module init): mimukit.Error and
 /// mimukit.ImuCheckWarning.
 PyObject* g_error_class = nullptr;
@@ -568,73 +564,27 @@ py::dict Align(const py::object& imu, const py::object& mocap, const py::object&
   return d;
 }
 
-/// apps/score.cc.
+/// apps/score.cc: eval::ScoreEstimate with the options named as here.
 py::dict Score(const py::object& estimate, const py::object& reference, const py::object& imu,
                const std::string& mask_name, bool remove_heading_offset, bool remove_time_offset,
                bool aligned, bool strict) {
-  std::string est_label, ref_label, imu_label;
-  const Trajectory est = TrajectoryArg(estimate, "estimate", &est_label);
-  const Trajectory ref_raw = TrajectoryArg(reference, "reference", &ref_label);
-  // Scores are evaluated on the estimate's timestamps; the reference is resampled (slerp, gaps
-  // stay gaps) and its movement flag carried by the nearer sample.
-  Trajectory ref = ResampleOrientation(ref_raw, est.t);
-  if (mask_name != "movement" && mask_name != "all" && mask_name != "auto") {
-    throw Error("mask must be 'auto', 'movement' or 'all', got '" + mask_name + "'");
-  }
+  eval::ScoreRequest q;
+  q.estimate = TrajectoryArg(estimate, "estimate", &q.estimate_name);
+  q.reference = TrajectoryArg(reference, "reference", &q.reference_name);
   ImuLog log;
   if (!imu.is_none()) {
-    log = ImuArg(imu, "imu", strict, &imu_label);
-    if (log.size() != est.size() ||
-        !((log.t - est.t).cwiseAbs().maxCoeff() <= kSameTimestampTolerance_s)) {
-      throw Error(imu_label + ": imu must be on the estimate's timestamps (" +
-                  std::to_string(log.size()) + " samples vs " + std::to_string(est.size()) +
-                  " in " + est_label + ")");
-    }
+    log = ImuArg(imu, "imu", strict, &q.imu_name);
+    q.imu = &log;
   }
-  const bool movement =
-      mask_name == "movement" || (mask_name == "auto" && ref_raw.extra.Has("movement"));
-  VecX mask;
-  if (movement) {
-    eval::MovementMask(ref_raw, ref_label);  // error if the column is missing
-    mask = eval::MovementMask(ref, ref_label);
-  }
-  double time_offset_s = 0.0;
-  Trajectory scored = est;
-  eval::ScoringAlignment alignment;
-  if (remove_time_offset || aligned) {
-    const char* option = aligned ? "aligned" : "remove_time_offset";
-    if (imu.is_none()) throw Error(std::string(option) + " needs imu (the gyro log)");
-    log.t = est.t;  // equal within kSameTimestampTolerance_s
-    const std::string name = imu_label + ": " + option + " against " + ref_label;
+  q.mask = mask_name;
+  q.remove_heading_offset = remove_heading_offset;
+  q.remove_time_offset = remove_time_offset;
+  q.aligned = aligned;
+  q.python_names = true;
+  eval::OrientationMetrics m;
+  {
     py::gil_scoped_release release;
-    if (aligned) {
-      alignment = eval::AlignForScoring(log, est, ref, ref_raw, mask, name);
-      ref = alignment.reference;
-      scored = alignment.fit.corrected;
-      time_offset_s = alignment.lag.offset_s;
-    } else {
-      eval::ReferenceAtLag at = eval::ReadReferenceAtImuLag(log, ref, ref_raw, mask, name);
-      ref = std::move(at.reference);
-      time_offset_s = at.lag.offset_s;
-    }
-    if (movement) mask = eval::MovementMask(ref, ref_label);
-  }
-  // ω for the static/dynamic split: the gyro log when given, else the reference's own rate.
-  MatX3 omega = AngularVelocityFromOrientation(ref);
-  if (!imu.is_none()) omega = log.gyr;
-  eval::ScoreOptions so;
-  so.remove_heading_offset = remove_heading_offset;
-  eval::OrientationMetrics m = eval::ScoreOrientation(scored, ref, mask, omega, so);
-  m.time_offset_removed = remove_time_offset || aligned;
-  m.time_offset_s = time_offset_s;
-  if (aligned) {
-    m.constant_rotations_removed = true;
-    m.earth_rotation_deg = alignment.fit.earth_rotvec * kRadToDeg;
-    m.sensor_rotation_deg = alignment.fit.sensor_rotvec * kRadToDeg;
-  }
-  if (m.all.samples == 0) {
-    throw Error(est_label + ": no sample could be scored against " + ref_label +
-                " (no overlap in time, or the mask/reference select nothing)");
+    m = eval::ScoreEstimate(q);
   }
   return FromJson(m.ToJson());
 }
