@@ -159,6 +159,11 @@ std::vector<Section> BroadReportSeries::Sections(const BroadResults& r) const {
   }
   summary.plots = {bars, heading, incl};
   summary.html_after = TableHtml(BroadComparisonTable(r.runs));
+  if (!r.groups.empty()) {
+    summary.html_after +=
+        "<p>BROAD's groups: mean total RMSE over the group's trials present.</p>" +
+        TableHtml(BroadGroupTable(r));
+  }
   if (r.runs[0].aligned_mean) {
     summary.html_after +=
         "<p>Aligned: the reference's lag and the constant earth- and sensor-frame rotations "

@@ -1,5 +1,6 @@
 #include "eval/results.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -109,6 +110,41 @@ nlohmann::json ResultsJson(const BroadResults& r) {
   return j;
 }
 
+TextTable BroadGroupTable(const BroadResults& r) {
+  std::vector<std::string> head = {"group", "trials"};
+  for (const BroadRunResult& run : r.runs) head.push_back(run.method + " total");
+  TextTable t(head);
+  if (r.runs.empty()) return t;
+  // Groups in the order the trials name them (all_trials, undisturbed, rotation, ...).
+  std::vector<std::string> order;
+  for (const BroadTrialResult& tr : r.runs[0].trials) {
+    auto it = r.groups.find(tr.name);
+    if (it == r.groups.end()) continue;
+    for (const std::string& g : it->second) {
+      if (std::find(order.begin(), order.end(), g) == order.end()) order.push_back(g);
+    }
+  }
+  for (const std::string& g : order) {
+    std::vector<std::string> row = {g, ""};
+    int members = 0;
+    for (const BroadRunResult& run : r.runs) {
+      std::vector<OrientationMetrics> m;
+      for (const BroadTrialResult& tr : run.trials) {
+        auto it = r.groups.find(tr.name);
+        if (it != r.groups.end() &&
+            std::find(it->second.begin(), it->second.end(), g) != it->second.end()) {
+          m.push_back(tr.metrics);
+        }
+      }
+      members = static_cast<int>(m.size());
+      row.push_back(FormatNumber(MeanOfTrials(m).all.total_deg, 2));
+    }
+    row[1] = std::to_string(members);
+    t.AddRow(row);
+  }
+  return t;
+}
+
 std::string ResultsCsv(const BroadResults& r) {
   std::ostringstream os;
   os << "trial,method,reference,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg,runtime_s\n";
@@ -127,6 +163,10 @@ std::string ResultsMarkdown(const BroadResults& r) {
      << "Data: Laidig, Caruso, Cereatti, Seel, BROAD, Data 6(7):72, 2021, CC BY 4.0.\n\n"
      << "## Against the optical reference\n\n"
      << BroadComparisonTable(r.runs).FormatMarkdown() << "\n";
+  if (!r.groups.empty()) {
+    os << "## BROAD groups (mean total RMSE over the group's trials present)\n\n"
+       << BroadGroupTable(r).FormatMarkdown() << "\n";
+  }
   if (r.runs[0].aligned_mean) {
     os << "## Aligned (lag and constant rotations removed per estimate)\n\n"
        << BroadComparisonTable(r.runs, true).FormatMarkdown() << "\n";

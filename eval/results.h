@@ -13,6 +13,7 @@
 #include "eval/broad_runner.h"
 #include "eval/paper_tests.h"
 #include "eval/reference_quality.h"
+#include "eval/tables.h"
 
 namespace mimu::eval {
 
@@ -36,6 +37,10 @@ struct BroadResults {
 /// ["vs_aligned_optical": {...}]}}}, "groups": {GROUP: {METHOD: {... means, "trials": n}}},
 /// "mean": {METHOD: {...}}, ["reference_quality": [...]], ["reference_quality_aligned": [...]]}.
 nlohmann::json ResultsJson(const BroadResults& r);
+/// BROAD's groups (as ReadBroadGroups assigns them; in trials.json's order of first use): one
+/// row per group with its trial count and each method's mean total RMSE (deg), as given. No
+/// groups: a table with the header only.
+TextTable BroadGroupTable(const BroadResults& r);
 /// trial,method,reference,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg,runtime_s
 /// (reference: optical, aligned (per-estimate alignment), smoother, aligned_optical).
 std::string ResultsCsv(const BroadResults& r);

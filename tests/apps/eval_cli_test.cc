@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -291,6 +292,11 @@ TEST_F(EvalCliTest, EvaluateBroadOutDirAgreesWithScoreByHand) {
   }
   EXPECT_NE(ReadText(dir_ + "/out/results.csv").find(std::string(kTrial) + ",iecf,smoother,"),
             std::string::npos);
+  // The group table: 07 alone in "fast", its figure the trial's own.
+  char row[96];
+  std::snprintf(row, sizeof(row), "| fast | 1 | %.2f |",
+                t["smoother"]["total_rmse_deg"].get<double>());
+  EXPECT_NE(ReadText(dir_ + "/out/results.md").find(row), std::string::npos) << row;
 }
 
 TEST_F(EvalCliTest, BadArgumentsAreOneLineErrors) {
