@@ -18,6 +18,7 @@ if(CCACHE_PROGRAM)
 endif()
 
 include(cmake/Dependencies.cmake)
+include(cmake/Package.cmake)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
@@ -28,6 +29,7 @@ add_subdirectory(calib)
 add_subdirectory(smoother)
 add_subdirectory(eval)
 add_subdirectory(apps)
+mimu_install_package()
 if(MIMU_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -16,6 +16,7 @@ namespace {
 struct SmoothOptions {
   std::string input, calibration, params, out, summary, covariance;
   bool strict = false;  ///< --strict: plausibility findings are errors
+  int threads = 0;      ///< --threads: Ceres threads; 0 keeps solver.num_threads
 };
 
 void Run(const SmoothOptions& o) {
@@ -28,6 +29,7 @@ void Run(const SmoothOptions& o) {
                        : io::ParamsFromJson<smoother::SmootherParams>(
                              io::ReadJsonFile(o.params), o.params + ": smoother params");
   if (!o.covariance.empty()) params.compute_covariance = true;
+  if (o.threads > 0) params.solver.num_threads = o.threads;
   // A calibration given fixes the magnetometer's: no self-calibration on top of it.
   if (!o.calibration.empty()) {
     params.magnetometer.self_calibration.mode = smoother::SelfCalibrationMode::kOff;
@@ -112,6 +114,10 @@ void Register(CLI::App& app) {
   cmd->add_option("--summary", opts->summary, "output summary JSON");
   cmd->add_option("--covariance", opts->covariance,
                   "output per-knot 3x3 orientation covariance CSV (rad², earth frame)");
+  cmd->add_option("--threads", opts->threads,
+                  "Ceres threads, overriding solver.num_threads (1: the result does not depend "
+                  "on thread scheduling; mimu batch uses 1)")
+      ->check(CLI::PositiveNumber);
   AddStrictFlag(cmd, &opts->strict);
   cmd->callback([opts]() { Run(*opts); });
 }

@@ -14,3 +14,4 @@ add_library(mimu_calib
   time_offset.cc
 )
 target_link_libraries(mimu_calib PUBLIC mimu_core Ceres::ceres)
+mimu_library_interface(mimu_calib calib)

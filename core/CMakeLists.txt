@@ -9,6 +9,6 @@ add_library(mimu_core
   params_json.cc
   signal.cc
 )
-target_include_directories(mimu_core PUBLIC ${PROJECT_SOURCE_DIR})
+mimu_library_interface(mimu_core core)
 target_link_libraries(mimu_core PUBLIC Eigen3::Eigen glog::glog nlohmann_json::nlohmann_json
                                 PRIVATE PkgConfig::MATIO)

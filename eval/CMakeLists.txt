@@ -16,7 +16,7 @@ add_library(mimu_eval
   aligned_scoring.cc
   reference_quality.cc
 )
-target_include_directories(mimu_eval PUBLIC ${PROJECT_SOURCE_DIR})
+mimu_library_interface(mimu_eval eval)
 target_link_libraries(mimu_eval PUBLIC mimu_core mimu_calib mimu_filters mimu_smoother mimu_sim)
 # Where the toolkit's own data and the BROAD recordings are by default (data_paths.h); the one
 # place the BROAD directory is configured (apps, tests and benchmarks call DefaultBroadDir()).

@@ -10,5 +10,5 @@ add_library(mimu_filters
   mahony.cc
   orientation_filter.cc
 )
-target_include_directories(mimu_filters PUBLIC ${PROJECT_SOURCE_DIR})
+mimu_library_interface(mimu_filters filters)
 target_link_libraries(mimu_filters PUBLIC mimu_core)

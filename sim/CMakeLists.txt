@@ -10,5 +10,5 @@ add_library(mimu_sim
   scenarios.cc
   sensors.cc
 )
-target_include_directories(mimu_sim PUBLIC ${PROJECT_SOURCE_DIR})
+mimu_library_interface(mimu_sim sim)
 target_link_libraries(mimu_sim PUBLIC mimu_core)

@@ -13,3 +13,4 @@ add_library(mimu_smoother
   stages.cc
 )
 target_link_libraries(mimu_smoother PUBLIC mimu_core mimu_calib mimu_filters Ceres::ceres)
+mimu_library_interface(mimu_smoother smoother)

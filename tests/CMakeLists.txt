@@ -15,7 +15,7 @@ function(mimu_add_test name)
 endfunction()
 
 # One test executable per library folder, each defined in tests/<folder>/CMakeLists.txt and
-# listed here explicitly.
-foreach(dir core sim filters calib smoother eval apps)
+# listed here explicitly; package/ builds a consumer project against the installed package.
+foreach(dir core sim filters calib smoother eval apps package)
   add_subdirectory(${dir})
 endforeach()
