@@ -663,17 +663,25 @@ void Run(const BatchOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<JobResult> results = runner.Run(indices);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  eval::TextTable table({"log", "job", "status", "seconds", "error"});
+  // The table of eval/tables.h, with the error appended left-aligned to each row's line.
+  eval::TextTable table({"log", "job", "status", "seconds"});
+  std::vector<std::string> errors = {"error", ""};  // header line, rule line, then the rows
   std::map<std::string, int> counts;
   for (int i : indices) {
     const JobResult& r = results[i];
     ++counts[r.status];
     table.AddRow({runner.jobs()[i].stem, std::to_string(i + 1), r.status,
-                  r.status == "skipped" ? "-" : eval::FormatNumber(r.seconds, 1),
-                  r.status == "failed" ? r.message : ""});
+                  r.status == "skipped" ? "-" : eval::FormatNumber(r.seconds, 1)});
+    errors.push_back(r.status == "failed" ? r.message : "");
   }
-  std::cout << table.Format() << counts["ok"] << " ok, " << counts["skipped"] << " skipped, "
-            << counts["failed"] << " failed; wall time " << eval::FormatNumber(wall, 1) << " s\n";
+  std::stringstream lines(table.Format());
+  size_t row = 0;
+  for (std::string line; std::getline(lines, line); ++row) {
+    const std::string& e = row < errors.size() ? errors[row] : std::string();
+    std::cout << line << (e.empty() ? "" : "  " + e) << "\n";
+  }
+  std::cout << counts["ok"] << " ok, " << counts["skipped"] << " skipped, " << counts["failed"]
+            << " failed; wall time " << eval::FormatNumber(wall, 1) << " s\n";
   if (counts["failed"] > 0) {
     throw Error(std::to_string(counts["failed"]) + " of " + std::to_string(indices.size()) +
                 " job(s) failed (table above; each child's output in OUT/<stem>.failed.log)");

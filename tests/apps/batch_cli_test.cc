@@ -266,6 +266,30 @@ TEST_F(BatchCliTest, FilterBatchEqualsTheFilterRunDirectly) {
   }
 }
 
+TEST_F(BatchCliTest, CalibrateBatchEqualsCalibrateRunDirectly) {
+  // Two simulated calibration routines (the excerpt turns too little for a magnetometer fit);
+  // each directory also holds mocap.csv and truth.csv, which are not IMU logs.
+  const std::string in = *dir_ + "/cal";
+  for (const std::string seed : {"1", "2"}) {
+    const RunResult r = RunMimu(*dir_, "simulate --scenario calibration --seed " + seed +
+                                           " --out-dir '" + in + "/s" + seed + "'");
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  const std::string out = *dir_ + "/out_cal";
+  const RunResult r =
+      RunMimu(*dir_, "batch --input-dir '" + in + "' --out-dir '" + out + "' -j 2 calibrate");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.err.find("4 .csv file(s)"), std::string::npos) << r.err;
+  for (const std::string stem : {"s1/imu", "s2/imu"}) {
+    SCOPED_TRACE(stem);
+    const std::string ref = *dir_ + "/direct_calibration.json";
+    const RunResult d =
+        RunMimu(*dir_, "calibrate --input '" + in + "/" + stem + ".csv' --out '" + ref + "'");
+    ASSERT_EQ(d.code, 0) << d.err;
+    EXPECT_EQ(ReadText(out + "/" + stem + "/calibration.json"), ReadText(ref));
+  }
+}
+
 TEST_F(BatchCliTest, BadUsageIsOneLineError) {
   const std::string in = "--input-dir '" + *dir_ + "/in' ";
   const std::string out = "--out-dir '" + *dir_ + "/out_err' ";
