@@ -3,7 +3,8 @@
 # alternating runs of each into fresh output directories, the median wall time of each, their
 # ratio, and whether the -j 1 and -j 2 outputs are identical (mimu batch --compare, and cmp).
 #   scripts/batch_speedup.sh [BUILD_DIR (build)] [LOG_DIR ($MIMU_BROAD_DIR or ../shared/broad)] [RUNS (3)]
-# Needs a quiet machine with at least 2 cores: other load inflates -j 2 more than -j 1.
+# Needs a quiet machine with at least 2 cores: with the kernel's autogroup scheduling (Debian's
+# default) a busy machine gives this session one share of the CPU however many jobs it runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
@@ -19,13 +20,13 @@ declare -A times
 for r in $(seq 1 "$runs"); do
   for j in 1 2; do
     rm -rf "$work/j$j"
-    t0=$(date +%s.%N)
-    "$mimu" batch --input-dir "$logs" --out-dir "$work/j$j" -j "$j" smooth >"$work/j$j.log" 2>&1 \
-      || { cat "$work/j$j.log"; exit 1; }
-    t1=$(date +%s.%N)
-    t=$(awk "BEGIN{printf \"%.2f\", $t1 - $t0}")
+    TIMEFORMAT='%R %U %S'  # wall, user and sys time of the batch and its children, s
+    { time "$mimu" batch --input-dir "$logs" --out-dir "$work/j$j" -j "$j" smooth \
+        >"$work/j$j.log" 2>&1 || { cat "$work/j$j.log"; exit 1; }; } 2>"$work/time"
+    read -r t user sys <"$work/time"
+    cpu=$(awk "BEGIN{printf \"%.2f\", $user + $sys}")
     times[$j]="${times[$j]:-} $t"
-    echo "run $r: -j $j  $t s  (load average $(cut -d' ' -f1-3 /proc/loadavg))"
+    echo "run $r: -j $j  $t s wall, $cpu s CPU  (load average $(cut -d' ' -f1-3 /proc/loadavg))"
   done
 done
 median() { tr ' ' '\n' | grep . | sort -g | awk '{a[NR]=$1} END{print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }

@@ -1,8 +1,14 @@
 // `mimu batch`: runs over logs cut from the committed BROAD excerpt (data/broad_excerpt), each
 // output checked against the subcommand run directly on the same log; resumability, a failing
 // log among good ones, -j 1 against -j 2, and the same job list through GNU parallel.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -12,6 +18,8 @@
 #include "core/io/csv.h"
 #include "tests/apps/run_mimu.h"
 #include "tests/test_util.h"
+
+extern char** environ;
 
 namespace mimu {
 namespace {
@@ -288,6 +296,46 @@ TEST_F(BatchCliTest, CalibrateBatchEqualsCalibrateRunDirectly) {
     ASSERT_EQ(d.code, 0) << d.err;
     EXPECT_EQ(ReadText(out + "/" + stem + "/calibration.json"), ReadText(ref));
   }
+}
+
+TEST_F(BatchCliTest, StopSignalLeavesNoPartialOutput) {
+  ASSERT_EQ(First().code, 0) << First().err;
+  // A log that is a FIFO nobody writes: its job blocks until the batch is told to stop.
+  const std::string fifo = *dir_ + "/never.csv";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const std::string jobs = WriteJobList("jobs_stop.txt", "never.csv\tnever\n");
+  const std::string out = *dir_ + "/out_stop", log = *dir_ + "/stop_log.txt";
+  std::vector<std::string> args = {MimuBinary(), "batch", "--jobs", jobs,    "--out-dir",
+                                   out,          "-j",    "2",      "smooth"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = -1;
+  ASSERT_EQ(posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  // Stop once the three good logs are done and the FIFO's job is the one left running.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline &&
+         !(fs::exists(out + "/sub/c_third") && fs::exists(out + "/a_first") &&
+           fs::exists(out + "/b_second"))) {
+    usleep(20000);
+  }
+  usleep(200000);
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_NE(ReadText(log).find("mimu: error: batch: stopped by signal 15"), std::string::npos)
+      << ReadText(log);
+  // The finished logs are kept (and equal the reference run's); nothing of the stopped one.
+  std::vector<std::string> files = FilesBelow(out);
+  EXPECT_EQ(files.size(), 3u * 4u) << ::testing::PrintToString(files);
+  ExpectSameOutputs(*dir_ + "/out1", out);
 }
 
 TEST_F(BatchCliTest, BadUsageIsOneLineError) {
