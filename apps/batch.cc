@@ -102,8 +102,19 @@ std::string StemProblem(const std::string& stem) {
       return "the output stem '" + stem + "' has an empty, '.', '..' or hidden component";
     }
   }
-  if (stem.back() == '/') return "the output stem '" + stem + "' ends in '/'";
   return "";
+}
+
+/// Refuses a stem inside another's directory ("a" and "a/b"): a per-log directory appears by
+/// one rename and holds that log's outputs only.
+void CheckNoNestedStems(const std::map<std::string, std::string>& stems) {
+  for (auto it = stems.begin(); it != stems.end(); ++it) {
+    for (auto next = std::next(it); next != stems.end(); ++next) {
+      if (next->first.rfind(it->first + "/", 0) != 0) continue;
+      throw Error(next->second + ": output stem '" + next->first +
+                  "' lies inside the output directory of '" + it->first + "' (" + it->second + ")");
+    }
+  }
 }
 
 /// Adds a job, refusing a stem used before (two logs would share one output directory).
@@ -144,6 +155,7 @@ std::vector<Job> ReadJobList(const std::string& path) {
     AddJob({p.lexically_normal().string(), stem, where}, &jobs, &stems);
   }
   if (jobs.empty()) throw Error(path + ": the job list names no log");
+  CheckNoNestedStems(stems);
   return jobs;
 }
 
@@ -202,6 +214,7 @@ std::vector<Job> ScanInputDir(const std::string& dir, const fs::path& skip) {
     AddJob({f.string(), (rel.parent_path() / rel.stem()).string(), f.string()}, &jobs, &stems);
   }
   if (jobs.empty()) throw Error(dir + ": no .mat or IMU .csv log found");
+  CheckNoNestedStems(stems);
   return jobs;
 }
 

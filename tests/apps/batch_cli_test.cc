@@ -345,6 +345,8 @@ TEST_F(BatchCliTest, BadUsageIsOneLineError) {
   std::ofstream(jobs) << "a.csv\tx\n\nb.csv\t../up\n";
   const std::string dup = *dir_ + "/jobs_dup.txt";
   std::ofstream(dup) << "a.csv\n# comment\nsub/a.mat\n";
+  const std::string nested = *dir_ + "/jobs_nested.txt";
+  std::ofstream(nested) << "a.csv\tx\nb.csv\tx/y\n";
   ExpectOneLineErrors(
       *dir_, {
                  {"batch " + out + "smooth", "exactly one of --jobs"},
@@ -360,6 +362,8 @@ TEST_F(BatchCliTest, BadUsageIsOneLineError) {
                   "jobs_err.txt:3: the output stem '../up'"},
                  {"batch --jobs '" + dup + "' " + out + "smooth",
                   "jobs_dup.txt:3: output stem 'a' is already used by"},
+                 {"batch --jobs '" + nested + "' " + out + "smooth",
+                  "jobs_nested.txt:2: output stem 'x/y' lies inside the output directory of 'x'"},
                  {"batch --jobs '" + *dir_ + "/none.txt' " + out + "smooth",
                   "none.txt: cannot open the job list"},
              });
