@@ -325,7 +325,10 @@ class BatchRunner {
       : o_(o), jobs_(std::move(jobs)), cmd_(cmd), out_(fs::absolute(o.out_dir)) {
     user_args_.assign(o.command.begin() + 1, o.command.end());
     for (const auto& [option, value] : cmd_.defaults) {
-      if (std::find(user_args_.begin(), user_args_.end(), option) == user_args_.end()) {
+      const bool given = std::any_of(user_args_.begin(), user_args_.end(), [&](const auto& a) {
+        return a == option || a.rfind(option + "=", 0) == 0;
+      });
+      if (!given) {
         user_args_.push_back(option);
         user_args_.push_back(value);
       }

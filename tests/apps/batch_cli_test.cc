@@ -159,6 +159,13 @@ TEST_F(BatchCliTest, EachLogEqualsTheSubcommandRunDirectly) {
   EXPECT_NE(First().err.find("1 .csv file(s)"), std::string::npos) << First().err;
   // Nothing but the per-log directories: no temporary directory, no failure log.
   EXPECT_EQ(FilesBelow(*dir_ + "/out1").size(), 3u * 4u);
+  // The user's own --threads=N replaces the batch's default instead of clashing with it.
+  const std::string out = *dir_ + "/out_threads";
+  const RunResult r = RunMimu(*dir_, "batch --jobs '" + WriteJobList("jobs_threads.txt") +
+                                         "' --out-dir '" + out + "' --only 1 smooth --threads=1");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_EQ(ReadText(out + "/a_first/smoothed.csv"),
+            ReadText(*dir_ + "/out1/a_first/smoothed.csv"));
 }
 
 TEST_F(BatchCliTest, TwoJobsAtOnceGiveTheSameOutputs) {
