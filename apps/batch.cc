@@ -335,7 +335,8 @@ class BatchRunner {
     }
     char host[256] = "host";
     gethostname(host, sizeof(host) - 1);
-    tag_ = std::string(host) + "-" + std::to_string(getpid());
+    host_ = host;
+    tag_ = host_ + "-" + std::to_string(getpid());
     self_ = fs::read_symlink("/proc/self/exe").string();
   }
 
@@ -400,6 +401,23 @@ class BatchRunner {
                 " running job(s) ended without output; completed logs are kept");
   }
 
+  /// Removes the temporary directories of `final_dir` left by a batch on this host that was
+  /// killed outright (its pid no longer exists), so no partial output outlives it. Those of
+  /// live processes and of other hosts (a shared file system) are left alone.
+  void RemoveStaleTemporaries(const fs::path& final_dir) const {
+    const std::string prefix = final_dir.filename().string() + ".tmp-" + host_ + "-";
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(final_dir.parent_path(), ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind(prefix, 0) != 0) continue;
+      const std::string pid = name.substr(prefix.size());
+      if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+      if (kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) {
+        fs::remove_all(e.path(), ec);
+      }
+    }
+  }
+
   /// Starts job i; false (with `result`) when it needs no child: complete or refused.
   bool Start(int i, RunningJob* r, JobResult* result) {
     const Job& job = jobs_[i];
@@ -429,6 +447,7 @@ class BatchRunner {
     }
     std::error_code ec;
     fs::create_directories(r->final_dir.parent_path(), ec);
+    RemoveStaleTemporaries(r->final_dir);
     r->tmp_dir = r->final_dir;
     r->tmp_dir += ".tmp-" + tag_;
     fs::remove_all(r->tmp_dir, ec);
@@ -525,6 +544,7 @@ class BatchRunner {
   const BatchCommand& cmd_;
   fs::path out_;
   std::vector<std::string> user_args_;
+  std::string host_;  ///< this machine's name
   std::string tag_;   ///< host-pid: the temporary directories of this run
   std::string self_;  ///< this binary, run for every job
 };

@@ -7,6 +7,7 @@
 #include <spawn.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
@@ -206,6 +207,15 @@ TEST_F(BatchCliTest, ResumesAndOneBadLogFailsAlone) {
   const std::string out = *dir_ + "/out_resume";
   fs::copy(*dir_ + "/out1", out, fs::copy_options::recursive);
   fs::remove_all(out + "/b_second");
+  // What a batch killed outright (SIGKILL) leaves: a temporary directory of a pid now gone
+  // (pids stay below 2^22 on Linux), and one of a live process (this test's), kept.
+  char host[256] = "";
+  gethostname(host, sizeof(host) - 1);
+  const std::string stale = out + "/b_second.tmp-" + host + "-99999999";
+  const std::string live = out + "/b_second.tmp-" + host + "-" + std::to_string(getpid());
+  fs::create_directories(stale);
+  std::ofstream(stale + "/smoothed.csv") << "t,qw\n";
+  fs::create_directories(live);
   const auto kept_time = fs::last_write_time(out + "/a_first/smoothed.csv");
   const std::string jobs = WriteJobList("jobs_bad.txt", "bad.csv\tbad\n");
   const std::string args = "batch --jobs '" + jobs + "' --out-dir '" + out + "' -j 2 smooth";
@@ -217,6 +227,8 @@ TEST_F(BatchCliTest, ResumesAndOneBadLogFailsAlone) {
   EXPECT_NE(r.err.find("mimu: error: 1 of 4 job(s) failed"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("failed bad"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out + "/bad"));
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::remove(live));
   EXPECT_NE(ReadText(out + "/bad.failed.log").find("is not a number"), std::string::npos);
   EXPECT_EQ(fs::last_write_time(out + "/a_first/smoothed.csv"), kept_time);
   fs::remove(out + "/bad.failed.log");
