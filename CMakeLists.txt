@@ -11,6 +11,8 @@ endif()
 
 option(MIMU_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MIMU_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# libFuzzer targets in fuzz/ (clang only; use a separate build dir, scripts/ci_fuzz.sh).
+option(MIMU_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -20,6 +22,16 @@ endif()
 include(cmake/Dependencies.cmake)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(MIMU_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MIMU_BUILD_FUZZERS needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  # Every library is instrumented for coverage and checked by ASan/UBSan; only the fuzz
+  # targets link libFuzzer's main (-fsanitize=fuzzer, fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_subdirectory(core)
 add_subdirectory(sim)
@@ -34,4 +46,7 @@ if(MIMU_BUILD_TESTS)
 endif()
 if(MIMU_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(MIMU_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

@@ -27,9 +27,7 @@ void Run(const ConvertOptions& opt) {
     const int count = opt.num_samples > 0 ? opt.num_samples : trial.imu.size() - opt.first_sample;
     trial = io::SliceBroadTrial(trial, opt.first_sample, count);
   }
-  std::error_code ec;
-  std::filesystem::create_directories(opt.out_dir, ec);
-  if (ec) throw Error(opt.out_dir + ": cannot create directory: " + ec.message());
+  io::CreateOutputDirectories(opt.out_dir);
   const std::string imu_path = (std::filesystem::path(opt.out_dir) / "imu.csv").string();
   const std::string ref_path = (std::filesystem::path(opt.out_dir) / "reference.csv").string();
   io::WriteImuCsv(imu_path, trial.imu);

@@ -60,9 +60,7 @@ uint64_t ParseSeed(const std::string& text) {
 }
 
 std::string MakeDir(const std::filesystem::path& p) {
-  std::error_code ec;
-  std::filesystem::create_directories(p, ec);
-  if (ec) throw Error(p.string() + ": cannot create directory: " + ec.message());
+  io::CreateOutputDirectories(p.string());
   return p.string();
 }
 

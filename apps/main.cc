@@ -7,6 +7,7 @@
 
 #include "apps/commands.h"
 #include "core/error.h"
+#include "core/io/csv.h"
 
 namespace {
 
@@ -32,7 +33,11 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   for (const auto& entry : mimu::apps::CommandRegistry()) entry.second(app);
   try {
+    // Every output of the subcommand is staged and renamed into place only when it succeeds:
+    // a failure (an exception below) leaves no output, partial or stale-mixed, behind.
+    mimu::io::OutputTransaction outputs;
     app.parse(argc, argv);
+    outputs.Commit();
   } catch (const CLI::ParseError& e) {
     // --help and --version print and succeed; a usage error is one line and exit code 2.
     if (e.get_exit_code() == 0) return app.exit(e);

@@ -1,7 +1,6 @@
 // WriteScenario lives apart from RunScenario so that code which only generates data in memory
 // does not pull in the CSV/JSON writers; truth.json is TruthJson() of sim/scenario_json.h.
 #include <filesystem>
-#include <system_error>
 
 #include "core/error.h"
 #include "core/io/csv.h"
@@ -12,9 +11,7 @@
 namespace mimu::sim {
 
 void WriteScenario(const SimOutput& out, const std::string& out_dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw Error(out_dir + ": cannot create directory: " + ec.message());
+  io::CreateOutputDirectories(out_dir);
   const std::filesystem::path dir(out_dir);
   io::WriteImuCsv((dir / "imu.csv").string(), out.imu);
   io::WriteMocapCsv((dir / "mocap.csv").string(), out.mocap);

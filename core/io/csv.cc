@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <sstream>
 #include <string_view>
 #include <system_error>
@@ -563,8 +564,92 @@ void WriteMocapCsv(const std::string& path, const MocapLog& log) {
   WriteCsv(path, t);
 }
 
+namespace {
+
+/// The open OutputTransaction's state: staged (temporary, target) pairs in write order and the
+/// directories it created, deepest last. Guarded by its mutex (estimators may write from
+/// worker threads).
+struct StagedOutputs {
+  std::mutex mutex;
+  bool open = false;
+  std::vector<std::pair<std::string, std::string>> files;
+  std::vector<std::filesystem::path> dirs;
+};
+StagedOutputs& Staged() {
+  static StagedOutputs* s = new StagedOutputs();  // never destroyed: usable during exit
+  return *s;
+}
+
+/// Removes the staged temporaries and the created directories (those left empty), and closes.
+void DiscardStaged(StagedOutputs* s) {
+  for (const auto& f : s->files) ::unlink(f.first.c_str());
+  for (auto it = s->dirs.rbegin(); it != s->dirs.rend(); ++it) {
+    std::error_code ec;
+    if (std::filesystem::is_empty(*it, ec)) std::filesystem::remove(*it, ec);
+  }
+  s->files.clear();
+  s->dirs.clear();
+  s->open = false;
+}
+
+}  // namespace
+
+OutputTransaction::OutputTransaction() {
+  StagedOutputs& s = Staged();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  CHECK(!s.open) << "OutputTransaction: one is already open";
+  s.open = true;
+}
+
+OutputTransaction::~OutputTransaction() {
+  StagedOutputs& s = Staged();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  if (s.open) DiscardStaged(&s);
+}
+
+void OutputTransaction::Commit() {
+  StagedOutputs& s = Staged();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  CHECK(s.open) << "OutputTransaction: Commit() twice";
+  for (size_t i = 0; i < s.files.size(); ++i) {
+    const std::string tmp = s.files[i].first, target = s.files[i].second;
+    if (std::rename(tmp.c_str(), target.c_str()) != 0) {
+      const std::string err = std::strerror(errno);
+      // Files [0, i) are in place; delete the rest. Directories stay: they may hold them.
+      s.files.erase(s.files.begin(), s.files.begin() + static_cast<std::ptrdiff_t>(i));
+      s.dirs.clear();
+      DiscardStaged(&s);
+      throw Error(target + ": cannot rename temporary file into place: " + err);
+    }
+  }
+  s.files.clear();
+  s.dirs.clear();
+  s.open = false;
+}
+
+void CreateOutputDirectories(const std::string& dir) {
+  // The missing ancestors, outermost first, so a failed run can remove exactly those.
+  std::vector<std::filesystem::path> missing;
+  std::error_code ec;
+  for (std::filesystem::path p = std::filesystem::absolute(dir, ec).lexically_normal();
+       !p.empty() && !std::filesystem::exists(p, ec); p = p.parent_path()) {
+    missing.insert(missing.begin(), p);
+    if (p == p.parent_path()) break;
+  }
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error(dir + ": cannot create directory: " + ec.message());
+  if (!std::filesystem::is_directory(dir, ec)) throw Error(dir + ": is not a directory");
+  StagedOutputs& s = Staged();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  if (s.open) s.dirs.insert(s.dirs.end(), missing.begin(), missing.end());
+}
+
 void WriteFileAtomic(const std::string& path, const std::string& content) {
   const std::filesystem::path target(path);
+  std::error_code dir_ec;
+  if (std::filesystem::is_directory(target, dir_ec)) {
+    throw Error(path + ": is a directory; cannot write the output there");
+  }
   const std::filesystem::path dir =
       target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
   std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
@@ -596,6 +681,22 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
     const std::string err = std::strerror(errno);
     ::unlink(tmp.c_str());
     throw Error(path + ": write failed: " + err);
+  }
+  StagedOutputs& s = Staged();
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    if (s.open) {
+      // A second write of the same target in one run replaces the first.
+      for (auto it = s.files.begin(); it != s.files.end(); ++it) {
+        if (it->second == path) {
+          ::unlink(it->first.c_str());
+          s.files.erase(it);
+          break;
+        }
+      }
+      s.files.emplace_back(tmp, path);
+      return;
+    }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string err = std::strerror(errno);

@@ -47,7 +47,29 @@ MocapLog ReadMocapCsv(const std::string& path);
 void WriteMocapCsv(const std::string& path, const MocapLog& log);
 
 /// Writes `content` to `path` atomically (temporary file in the same directory + rename).
+/// While an OutputTransaction is open, the file is staged instead (see below).
 void WriteFileAtomic(const std::string& path, const std::string& content);
+
+/// All-or-nothing outputs for a run that writes several files: while one is open (process-wide;
+/// at most one at a time), WriteFileAtomic leaves each file as its temporary beside the target
+/// and CreateOutputDirectories remembers the directories it made. Commit() renames every staged
+/// file into place; destruction without Commit() deletes the temporaries and the directories
+/// made, so a run that fails after writing some outputs leaves none behind and the files that
+/// were there before are untouched. `mimu` opens one around every subcommand (apps/main.cc).
+class OutputTransaction {
+ public:
+  OutputTransaction();
+  ~OutputTransaction();
+  OutputTransaction(const OutputTransaction&) = delete;
+  OutputTransaction& operator=(const OutputTransaction&) = delete;
+  /// Renames the staged files into place, in the order written. Throws mimu::Error naming the
+  /// file when a rename fails (the files not yet renamed are then deleted).
+  void Commit();
+};
+
+/// Creates `dir` and its missing parents (mimu::Error naming it on failure); inside an
+/// OutputTransaction the ones it creates are removed again when the run fails.
+void CreateOutputDirectories(const std::string& dir);
 
 }  // namespace mimu::io
 

@@ -7,6 +7,7 @@ mimu_add_test(apps_tests
     eval_cli_test.cc
     imu_checks_cli_test.cc
     bad_input_cli_test.cc
-  LIBS mimu_core mimu_smoother mimu_eval nlohmann_json::nlohmann_json)
+    no_output_on_failure_cli_test.cc
+  LIBS mimu_core mimu_smoother mimu_eval nlohmann_json::nlohmann_json PkgConfig::MATIO)
 target_compile_definitions(apps_tests PRIVATE MIMU_BINARY="$<TARGET_FILE:mimu>")
 add_dependencies(apps_tests mimu)

@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "tests/core/expect_error.h"
@@ -299,6 +301,73 @@ TEST_F(CsvTest, WriteIsAtomicAndLeavesNoTemporaryFiles) {
   EXPECT_EQ(files, 1);
   ExpectErrorContains([&] { WriteFileAtomic(dir_ + "/no/such/dir/x.csv", "x"); },
                       {"x.csv", "temporary file"});
+}
+
+/// The names in `dir` (not recursive), sorted.
+std::vector<std::string> Entries(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    names.push_back(e.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST_F(CsvTest, WriteRefusesADirectory) {
+  std::filesystem::create_directories(dir_ + "/d.csv");
+  ExpectErrorContains([&] { WriteFileAtomic(dir_ + "/d.csv", "x"); }, {"d.csv", "directory"});
+  EXPECT_EQ(Entries(dir_), std::vector<std::string>{"d.csv"});
+}
+
+TEST_F(CsvTest, TransactionPublishesOnlyOnCommit) {
+  WriteFileAtomic(dir_ + "/a.txt", "old a\n");
+  {
+    OutputTransaction outputs;
+    WriteFileAtomic(dir_ + "/a.txt", "new a\n");
+    WriteFileAtomic(dir_ + "/b.txt", "first b\n");
+    WriteFileAtomic(dir_ + "/b.txt", "second b\n");  // replaces the staged first
+    CreateOutputDirectories(dir_ + "/sub/deeper");
+    WriteFileAtomic(dir_ + "/sub/deeper/c.txt", "c\n");
+    // Nothing published yet: the old a.txt is intact, b.txt and c.txt are temporaries.
+    EXPECT_EQ(ReadAll(dir_ + "/a.txt"), "old a\n");
+    EXPECT_FALSE(std::filesystem::exists(dir_ + "/b.txt"));
+    EXPECT_FALSE(std::filesystem::exists(dir_ + "/sub/deeper/c.txt"));
+    outputs.Commit();
+  }
+  EXPECT_EQ(ReadAll(dir_ + "/a.txt"), "new a\n");
+  EXPECT_EQ(ReadAll(dir_ + "/b.txt"), "second b\n");
+  EXPECT_EQ(ReadAll(dir_ + "/sub/deeper/c.txt"), "c\n");
+  EXPECT_EQ(Entries(dir_), (std::vector<std::string>{"a.txt", "b.txt", "sub"}));
+  EXPECT_EQ(Entries(dir_ + "/sub/deeper"), std::vector<std::string>{"c.txt"});
+}
+
+TEST_F(CsvTest, TransactionWithoutCommitLeavesNothing) {
+  WriteFileAtomic(dir_ + "/a.txt", "old a\n");
+  std::filesystem::create_directories(dir_ + "/kept");
+  try {
+    OutputTransaction outputs;
+    WriteFileAtomic(dir_ + "/a.txt", "new a\n");
+    CreateOutputDirectories(dir_ + "/made/deeper");
+    CreateOutputDirectories(dir_ + "/kept");  // existed before: not removed
+    WriteFileAtomic(dir_ + "/made/deeper/c.txt", "c\n");
+    WriteFileAtomic(dir_ + "/kept/d.txt", "d\n");
+    WriteFileAtomic(dir_ + "/no/such/dir/e.txt", "e\n");  // the run fails here
+    outputs.Commit();
+    ADD_FAILURE() << "the write into a missing directory did not throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("e.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(ReadAll(dir_ + "/a.txt"), "old a\n");
+  EXPECT_EQ(Entries(dir_), (std::vector<std::string>{"a.txt", "kept"}));
+  EXPECT_TRUE(Entries(dir_ + "/kept").empty());
+  // Outside a transaction, writes are published at once again.
+  WriteFileAtomic(dir_ + "/f.txt", "f\n");
+  EXPECT_EQ(ReadAll(dir_ + "/f.txt"), "f\n");
 }
 
 TEST_F(CsvTest, LargeFileRoundTrips) {
