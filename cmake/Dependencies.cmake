@@ -30,4 +30,7 @@ if(NOT MATIO_FOUND)
   message(FATAL_ERROR "mimukit needs matio: install the Debian packages 'libmatio-dev' and "
                       "'pkg-config' (or run scripts/install_deps.sh)")
 endif()
+# zlib: the .mat reader inflates the headers of compressed variables to check them before
+# matio allocates for them (core/io/broad_mat.cc).
+find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)

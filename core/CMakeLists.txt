@@ -11,4 +11,4 @@ add_library(mimu_core
 )
 target_include_directories(mimu_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mimu_core PUBLIC Eigen3::Eigen glog::glog nlohmann_json::nlohmann_json
-                                PRIVATE PkgConfig::MATIO)
+                                PRIVATE PkgConfig::MATIO ZLIB::ZLIB)

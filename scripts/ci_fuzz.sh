@@ -18,6 +18,8 @@ CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo 
   -DMIMU_BUILD_FUZZERS=ON -DMIMU_BUILD_TESTS=OFF -DMIMU_BUILD_BENCH=OFF >/dev/null
 cmake --build build-fuzz -j2 --target fuzz_seeds "${targets[@]/#/fuzz_}"
 
+# The readers take a path: each input goes through a file, in memory where possible (4x faster).
+if [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 status=0

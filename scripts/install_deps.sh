@@ -4,7 +4,7 @@
 set -euo pipefail
 PKGS=(cmake g++ make pkg-config ccache
       libceres-dev libeigen3-dev libsuitesparse-dev libgoogle-glog-dev
-      libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libmatio-dev
+      libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libmatio-dev zlib1g-dev
       clang libclang-rt-14-dev)  # clang + its sanitizer/libFuzzer runtimes: scripts/ci_fuzz.sh
 missing=()
 for p in "${PKGS[@]}"; do

@@ -3,12 +3,18 @@
 #include "core/io/broad_mat.h"
 
 #include <matio.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -40,9 +46,30 @@ void CopyAs(const void* data, size_t n, std::vector<double>* out) {
   for (size_t i = 0; i < n; ++i) (*out)[i] = static_cast<double>(p[i]);
 }
 
+/// Bytes of data one byte of a MAT file can hold: zlib inflates at most ~1032:1 (v7 files
+/// compress variables), so a variable declaring more elements than this times the file size
+/// is corrupt; refusing it keeps a forged header from making matio allocate without bound.
+constexpr double kMaxBytesPerFileByte = 1100.0;
+
+/// Throws when `name`'s declared dimensions cannot be backed by the file (see above), before
+/// matio allocates for them. A missing variable is left to the read that follows.
+void CheckDeclaredSize(mat_t* mat, const std::string& path, const char* name) {
+  VarPtr info(Mat_VarReadInfo(mat, name));
+  if (!info) return;
+  std::error_code ec;
+  const double file_bytes = static_cast<double>(std::filesystem::file_size(path, ec));
+  double elements = 1.0;
+  for (int i = 0; i < info->rank; ++i) elements *= static_cast<double>(info->dims[i]);
+  if (info->rank < 0 || (info->rank > 0 && info->dims == nullptr) ||
+      elements > kMaxBytesPerFileByte * file_bytes) {
+    throw Error(path + ": variable '" + name + "' declares more elements than the file holds");
+  }
+}
+
 /// Reads a real numeric 2-D variable into a column-major double buffer; rows/cols out.
 std::vector<double> ReadNumeric(mat_t* mat, const std::string& path, const char* name, size_t* rows,
                                 size_t* cols) {
+  CheckDeclaredSize(mat, path, name);
   VarPtr var(Mat_VarRead(mat, name));
   if (!var) throw Error(path + ": variable '" + name + "' is missing or unreadable");
   if (var->rank != 2) {
@@ -160,12 +187,137 @@ ImuLog ReadImuVariables(mat_t* mat, const std::string& path, double* rate_hz) {
   return imu;
 }
 
+/// The 128-byte header of a MATLAB 5 MAT-file (also v7, compressed): descriptive text that
+/// starts with kMat5Text, then version 0x0100 and the endian indicator "IM" (or "MI").
+constexpr size_t kMat5HeaderBytes = 128;
+constexpr char kMat5Text[] = "MATLAB 5.0 MAT-file";
+/// MAT 5 data types of the elements checked below (MATLAB's MAT-file format, table 1-1).
+constexpr uint32_t kMiInt32 = 5, kMiMatrix = 14, kMiCompressed = 15;
+/// mxSPARSE_CLASS, the one array class refused.
+constexpr uint32_t kMxSparse = 5;
+/// zlib inflates at most ~1032 bytes per compressed byte; with margin.
+constexpr double kMaxInflateRatio = 1100.0;
+/// Bytes of a compressed variable inflated to check its header (tags, dimensions, name).
+constexpr size_t kInflatedHeaderBytes = 512;
+
+/// Little- or big-endian uint32 at `p` (the file's byte order).
+uint32_t U32(const unsigned char* p, bool swap) {
+  const uint32_t v = static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 |
+                     static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
+  return swap ? (v >> 24) | ((v >> 8) & 0xff00u) | ((v << 8) & 0xff0000u) | (v << 24) : v;
+}
+
+/// The first `max_out` bytes that the zlib stream [in, in + n) inflates to (fewer when it ends
+/// or is corrupt; matio then reports the corruption).
+std::string InflatePrefix(const unsigned char* in, size_t n, size_t max_out) {
+  std::string out(max_out, '\0');
+  z_stream z{};
+  if (inflateInit(&z) != Z_OK) return {};
+  z.next_in = const_cast<unsigned char*>(in);
+  z.avail_in = static_cast<uInt>(std::min<size_t>(n, 1u << 30));
+  z.next_out = reinterpret_cast<unsigned char*>(&out[0]);
+  z.avail_out = static_cast<uInt>(max_out);
+  inflate(&z, Z_SYNC_FLUSH);
+  out.resize(max_out - z.avail_out);
+  inflateEnd(&z);
+  return out;
+}
+
+/// Checks the header of one miMATRIX element [p, p + avail) at byte `at` of the file (for
+/// messages), whose content can really be at most `max_bytes`: the tag, the dimensions and the
+/// name must fit, an array cannot have more elements than content bytes, and sparse arrays are
+/// refused. matio allocates what these fields claim before reading, so a forged one made it
+/// ask for gigabytes.
+void CheckMatrixHeader(const std::string& path, size_t at, const unsigned char* p, size_t avail,
+                       bool swap, double max_bytes) {
+  const auto bad = [&path, at](const std::string& what) {
+    throw Error(path + ": corrupt MAT-file variable at byte " + std::to_string(at) + ": " + what);
+  };
+  if (avail < 8) return;                  // cut short: matio reports it
+  if (U32(p, swap) != kMiMatrix) return;  // not a variable matio allocates for
+  const double content = U32(p + 4, swap);
+  if (content > max_bytes) bad("its size exceeds the file");
+  size_t off = 8;
+  uint32_t array_class = 0;
+  double elements = 1.0;
+  // Sub-elements: array flags, dimensions, name (each 8-byte aligned; small ones in 8 bytes).
+  for (int sub = 0; sub < 3 && off + 8 <= avail; ++sub) {
+    uint32_t type = U32(p + off, swap), bytes = 0;
+    size_t data = off + 8, next;
+    if (type >> 16 != 0) {  // small data element: size in the upper half, data in 4 bytes
+      bytes = type >> 16;
+      type &= 0xffffu;
+      data = off + 4;
+      next = off + 8;
+      if (bytes > 4) bad("a small element holds more than 4 bytes");
+    } else {
+      bytes = U32(p + off + 4, swap);
+      if (static_cast<double>(off) + 8.0 + bytes > content + 8.0) {
+        bad("an element is larger than the variable");
+      }
+      next = off + 8 + ((static_cast<size_t>(bytes) + 7) / 8) * 8;
+    }
+    if (sub == 0 && bytes >= 4 && data + 4 <= avail) array_class = U32(p + data, swap) & 0xffu;
+    if (sub == 1) {
+      if (type != kMiInt32 || bytes % 4 != 0) bad("the dimensions are not int32");
+      for (size_t d = 0; d < bytes / 4 && data + 4 * d + 4 <= avail; ++d) {
+        elements *= static_cast<double>(U32(p + data + 4 * d, swap));
+      }
+    }
+    off = next;
+  }
+  // matio's sparse reader allocates from unchecked fields (fuzz_broad_mat: 3 GB for a 2 KB
+  // file); BROAD variables are full matrices.
+  if (array_class == kMxSparse) bad("sparse arrays are not read (BROAD variables are full)");
+  if (elements > content) bad("its dimensions claim more elements than it holds");
+}
+
+/// Checks the structure of a MAT 5 file before matio sees it: the 128-byte header (matio takes
+/// anything else for a MAT v4 file and allocated whatever its first bytes claim, gigabytes for
+/// a 107-byte input; v7.3 files go to HDF5), and the tags of every top-level variable
+/// (CheckMatrixHeader), inflating the first bytes of compressed ones. BROAD trials are MAT 5.
+void CheckMat5Structure(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
+  const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto* b = reinterpret_cast<const unsigned char*>(file.data());
+  const size_t n = file.size();
+  const bool text = n >= kMat5HeaderBytes && file.compare(0, sizeof(kMat5Text) - 1, kMat5Text) == 0;
+  const bool little = n >= kMat5HeaderBytes && b[126] == 'I' && b[127] == 'M';
+  const bool big = n >= kMat5HeaderBytes && b[126] == 'M' && b[127] == 'I';
+  if (!text || !(little || big)) {
+    throw Error(path +
+                ": not a MATLAB 5 MAT-file (no 128-byte \"MATLAB 5.0 MAT-file\" header; "
+                "BROAD trials are MAT 5 files, v4 and v7.3/HDF5 files are not read)");
+  }
+  for (size_t off = kMat5HeaderBytes; off + 8 <= n;) {
+    const uint32_t type = U32(b + off, big);
+    const size_t bytes = U32(b + off + 4, big);
+    const size_t left = n - off - 8;
+    if (bytes > left) {
+      throw Error(path + ": corrupt MAT-file: an element at byte " + std::to_string(off) +
+                  " claims " + std::to_string(bytes) + " bytes, " + std::to_string(left) +
+                  " remain");
+    }
+    if (type == kMiCompressed) {
+      const std::string head = InflatePrefix(b + off + 8, bytes, kInflatedHeaderBytes);
+      CheckMatrixHeader(path, off, reinterpret_cast<const unsigned char*>(head.data()), head.size(),
+                        big, kMaxInflateRatio * static_cast<double>(bytes) + 64.0);
+      off += 8 + bytes;
+    } else {
+      CheckMatrixHeader(path, off, b + off, 8 + bytes, big, static_cast<double>(bytes));
+      off += 8 + ((bytes + 7) / 8) * 8;
+    }
+  }
+}
+
 MatPtr OpenMat(const std::string& path) {
   if (!std::filesystem::exists(path)) throw Error(path + ": file does not exist");
   std::error_code ec;
   if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) == 0) {
     throw Error(path + ": file is empty (not a MATLAB .mat file)");
   }
+  CheckMat5Structure(path);
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw Error(path + ": not a readable MATLAB .mat file");
   return mat;

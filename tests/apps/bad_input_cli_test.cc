@@ -453,7 +453,7 @@ TEST_F(BadInputCliTest, MatFilesRefusedByConvert) {
   ExpectRefusals(
       {
           {"convert --input " + P("text.mat") + " --out-dir " + P("conv"),
-           "text.mat: not a readable MATLAB .mat file"},
+           "text.mat: not a MATLAB 5 MAT-file"},
           {"convert --input " + P("empty.mat") + " --out-dir " + P("conv"),
            "empty.mat: file is empty (not a MATLAB .mat file)"},
           {"convert --input " + P("imu.csv") + " --out-dir " + P("conv"),

@@ -9,4 +9,4 @@ mimu_add_test(core_tests
     signal_test.cc
     data_excerpt_test.cc
     imu_checks_test.cc
-  LIBS mimu_core PkgConfig::MATIO)  # matio: tests write malformed .mat files
+  LIBS mimu_core PkgConfig::MATIO ZLIB::ZLIB)  # matio, zlib: tests write malformed .mat files

@@ -2,12 +2,15 @@
 
 #include <gtest/gtest.h>
 #include <matio.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -329,6 +332,122 @@ TEST_F(BroadMatBadTest, NonFiniteImuAndBadValues) {
   (*Var(&s, "sampling_rate"))(0, 0) = 0.0;
   WriteMat(dir_ + "/h.mat", s);
   EXPECT_NE(ErrorOf(dir_ + "/h.mat").find("'sampling_rate'"), std::string::npos);
+}
+
+// Regression (fuzz_broad_mat): matio takes a file without the MAT 5 header for a MAT v4 file
+// and allocated and cleared gigabytes for this 107-byte input; the header is checked first.
+TEST_F(BroadMatBadTest, FileWithoutTheMat5HeaderIsRefusedBeforeMatio) {
+  const std::string path = dir_ + "/v4_like.mat";
+  const unsigned char input[] = {
+      0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x0f, 0x4d, 0x41, 0x54, 0x4c, 0x41, 0x42,
+      0x20, 0x35, 0x2e, 0x30, 0x20, 0x4d, 0x41, 0x54, 0x2d, 0x66, 0x69, 0x6c, 0x65, 0x2c,
+      0x20, 0x50, 0x6c, 0x61, 0x74, 0x66, 0x6f, 0x72, 0x6d, 0x3a, 0x20, 0x78, 0x38, 0x36,
+      0x5f, 0x36, 0x34, 0x94, 0x94, 0x94, 0x94, 0x40, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94,
+      0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94,
+      0x94, 0x94, 0x94, 0x94, 0x94, 0x62, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94,
+      0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x94, 0x62, 0x6d, 0x94, 0x74,
+      0x61, 0x69, 0x6c, 0x69, 0x32, 0x30, 0x32, 0x36, 0x0a,
+  };
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(input), sizeof(input));
+  const std::string msg = ErrorOf(path);
+  EXPECT_NE(msg.find("v4_like.mat: not a MATLAB 5 MAT-file"), std::string::npos) << msg;
+  // A MAT 5 header cut short is refused the same way.
+  MatVars v = ValidVars(20);
+  WriteMat(dir_ + "/full.mat", v);
+  std::ifstream in(dir_ + "/full.mat", std::ios::binary);
+  std::string head(100, '\0');
+  in.read(&head[0], 100);
+  std::ofstream(dir_ + "/short.mat", std::ios::binary) << head;
+  EXPECT_NE(ErrorOf(dir_ + "/short.mat").find("not a MATLAB 5 MAT-file"), std::string::npos);
+}
+
+/// The bytes of an uncompressed MAT 5 file as a v7 file: its header, then each top-level
+/// element zlib-compressed in an miCOMPRESSED element (as MATLAB and matio write them).
+std::string CompressedCopy(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string zipped = bytes.substr(0, 128);
+  for (size_t off = 128; off + 8 <= bytes.size();) {
+    uint32_t n;
+    std::memcpy(&n, bytes.data() + off + 4, 4);
+    uLongf len = compressBound(8 + n);
+    std::string out(len, '\0');
+    EXPECT_EQ(compress(reinterpret_cast<Bytef*>(&out[0]), &len,
+                       reinterpret_cast<const Bytef*>(bytes.data() + off), 8 + n),
+              Z_OK);
+    const uint32_t tag[2] = {15, static_cast<uint32_t>(len)};  // miCOMPRESSED, bytes
+    zipped.append(reinterpret_cast<const char*>(tag), 8);
+    zipped.append(out.data(), len);
+    off += 8 + n;
+  }
+  return zipped;
+}
+
+// Regression (fuzz_broad_mat): a variable flagged sparse made matio's sparse reader allocate
+// 3 GB for a 2 KB file; sparse arrays are refused before matio reads them.
+TEST_F(BroadMatBadTest, SparseVariableIsRefused) {
+  MatVars v = ValidVars(12);
+  const std::string path = dir_ + "/sparse.mat";
+  WriteMat(path, v);  // uncompressed; the first variable is imu_gyr
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  // 128-byte header, the matrix tag (8), the array-flags tag (8): the class byte is byte 144.
+  f.seekg(144);
+  char array_class = 0;
+  f.read(&array_class, 1);
+  ASSERT_EQ(array_class, 6);  // mxDOUBLE_CLASS
+  f.seekp(144);
+  f.put(5);  // mxSPARSE_CLASS
+  f.close();
+  const std::string msg = ErrorOf(path);
+  EXPECT_NE(msg.find("sparse.mat: corrupt MAT-file variable at byte 128: sparse arrays are not "
+                     "read"),
+            std::string::npos)
+      << msg;
+}
+
+// A variable whose dimensions claim more data than the file can hold (here 2^31-1 x 2^31-1
+// doubles in a file of a few KB) is refused by name before matio allocates for it.
+TEST_F(BroadMatBadTest, ForgedDimensionsAreRefused) {
+  MatVars v = ValidVars(20);
+  const std::string path = dir_ + "/forged.mat";
+  WriteMat(path, v);  // uncompressed; the first variable is imu_gyr
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  // 128-byte header, the matrix tag (8), the array-flags element (16), the dimensions tag (8):
+  // the two int32 dimensions of imu_gyr start at byte 160.
+  f.seekg(152);
+  int32_t tag[2];
+  f.read(reinterpret_cast<char*>(tag), sizeof(tag));
+  ASSERT_EQ(tag[0], 5);  // miINT32
+  ASSERT_EQ(tag[1], 8);  // two dimensions
+  int32_t dims[2];
+  f.read(reinterpret_cast<char*>(dims), sizeof(dims));
+  ASSERT_EQ(dims[0], 20);
+  ASSERT_EQ(dims[1], 3);
+  const int32_t huge[2] = {0x7fffffff, 0x7fffffff};
+  f.seekp(160);
+  f.write(reinterpret_cast<const char*>(huge), sizeof(huge));
+  f.close();
+  const std::string msg = ErrorOf(path);
+  EXPECT_NE(msg.find("forged.mat: corrupt MAT-file variable at byte 128: its dimensions claim "
+                     "more elements than it holds"),
+            std::string::npos)
+      << msg;
+
+  // The same forged variable zlib-compressed (a v7 file, as BROAD's): matio inflated its tags
+  // and allocated what they claim (fuzz_broad_mat found ~3.8 GB); the inflated header is
+  // checked first. The file is the header plus one miCOMPRESSED element per variable.
+  const std::string zipped = CompressedCopy(path);
+  std::ofstream(dir_ + "/forged_zlib.mat", std::ios::binary) << zipped;
+  const std::string zmsg = ErrorOf(dir_ + "/forged_zlib.mat");
+  EXPECT_NE(zmsg.find("forged_zlib.mat: corrupt MAT-file variable at byte 128: its dimensions "
+                      "claim more elements than it holds"),
+            std::string::npos)
+      << zmsg;
+  // Unforged, the compressed file reads (the check passes real compressed variables).
+  WriteMat(path, v);
+  const std::string good_zipped = CompressedCopy(path);
+  std::ofstream(dir_ + "/good_zlib.mat", std::ios::binary) << good_zipped;
+  EXPECT_EQ(ReadBroadMat(dir_ + "/good_zlib.mat").imu.size(), 20);
 }
 
 }  // namespace
