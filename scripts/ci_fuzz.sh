@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets (fuzz/, clang, ASan+UBSan) in build-fuzz and runs each one for a
-# bounded time from its seed corpus. Fails on the first crash, sanitizer report, leak or timeout
-# (libFuzzer leaves the input as build-fuzz/artifacts/<target>/crash-* and exits non-zero).
+# Builds the libFuzzer targets (fuzz/, clang, ASan+UBSan) in build-fuzz (shared with
+# scripts/ci_sanitizers.sh, same configuration, so after it only the targets link) and runs
+# each one for a bounded time from its seed corpus. Fails on a crash, sanitizer report, leak,
+# timeout or out-of-memory (libFuzzer leaves the input in build-fuzz/artifacts/<target>/).
 #   scripts/ci_fuzz.sh [SECONDS_PER_TARGET]     default 45 (MIMU_FUZZ_SECONDS overrides too)
 # Locally, for a run of a given length:  build-fuzz/fuzz/fuzz_imu_csv -runs=1000000 \
 #   -max_len=4096 build-fuzz/fuzz/seeds/imu_csv
@@ -15,7 +16,7 @@ max_len=4096
 command -v clang++ >/dev/null || { echo "ci_fuzz: clang++ not found (scripts/install_deps.sh)"; exit 1; }
 export CCACHE_BASEDIR="$PWD"
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DMIMU_BUILD_FUZZERS=ON -DMIMU_BUILD_TESTS=OFF -DMIMU_BUILD_BENCH=OFF >/dev/null
+  -DMIMU_BUILD_FUZZERS=ON -DMIMU_BUILD_TESTS=ON -DMIMU_BUILD_BENCH=OFF >/dev/null
 cmake --build build-fuzz -j2 --target fuzz_seeds "${targets[@]/#/fuzz_}"
 
 # The readers take a path: each input goes through a file, in memory where possible (4x faster).

@@ -1,22 +1,23 @@
 #!/usr/bin/env bash
-# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (gcc), in build-asan:
-# -O1 for speed, frame pointers for readable stacks, and every UB finding fatal so a report
-# fails its test. Benchmarks are off (they are not tests). Prints the build and test times.
+# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer, in build-fuzz: the
+# clang build of the fuzz targets (MIMU_BUILD_FUZZERS, every library and test compiled with
+# -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer, plus
+# libFuzzer's coverage hooks, which cost the tests little), so CI compiles the libraries once
+# for both this suite and scripts/ci_fuzz.sh. RelWithDebInfo (-O2 -g): readable stacks at a
+# tolerable speed. Benchmarks are off. Prints the build and test times.
 #   scripts/ci_sanitizers.sh            (MIMU_JOBS=N: build jobs, default 2)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-flags="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+command -v clang++ >/dev/null || { echo "ci_sanitizers: clang++ not found (scripts/install_deps.sh)"; exit 1; }
 export CCACHE_BASEDIR="$PWD"
 start=$(date +%s)
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
-  -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" -DMIMU_BUILD_BENCH=OFF >/dev/null
-cmake --build build-asan -j"${MIMU_JOBS:-2}"
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DMIMU_BUILD_FUZZERS=ON -DMIMU_BUILD_TESTS=ON -DMIMU_BUILD_BENCH=OFF >/dev/null
+cmake --build build-fuzz -j"${MIMU_JOBS:-2}"
 built=$(date +%s)
-# Leaks are findings too; halt_on_error makes a UBSan report exit non-zero even where a
-# sanitized process's exit code is not looked at (the CLI tests check exit codes and output).
+# Every finding fails: UBSan halts, ASan reports leaks too.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-ctest --test-dir build-asan --output-on-failure -j2
+ctest --test-dir build-fuzz --output-on-failure -j2
 done_at=$(date +%s)
 echo "ci_sanitizers: build $((built - start)) s, tests $((done_at - built)) s"

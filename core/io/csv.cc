@@ -512,25 +512,36 @@ MocapLog ReadMocapCsv(const std::string& path) {
   // rather than a silently dropped marker.
   int max_marker = -1;
   for (const auto& name : table.names) {
+    // "m<k>_<axis>" with k a plain decimal int (from_chars refuses one that overflows).
     int k = -1;
-    char axis = 0;
-    char tail = 0;
-    if (std::sscanf(name.c_str(), "m%d_%c%c", &k, &axis, &tail) == 2 && k >= 0 &&
-        (axis == 'x' || axis == 'y' || axis == 'z') &&
+    const char* b = name.data();
+    const char* e = b + name.size();
+    if (name.size() < 4 || name[0] != 'm' || name[1] < '0' || name[1] > '9') continue;
+    const auto res = std::from_chars(b + 1, e, k);
+    if (res.ec != std::errc() || e - res.ptr != 2 || res.ptr[0] != '_') continue;
+    const char axis = res.ptr[1];
+    if ((axis == 'x' || axis == 'y' || axis == 'z') &&
         name == "m" + std::to_string(k) + "_" + axis) {
       max_marker = std::max(max_marker, k);
     }
   }
   const int num_markers = max_marker + 1;
+  // Every marker column must be there before any is allocated: a lone 'm941310544_x' names
+  // the missing 'm0_x' instead of asking for 3·10⁹ columns.
+  for (int k = 0; k < num_markers; ++k) {
+    for (int a = 0; a < 3; ++a) {
+      const std::string name = "m" + std::to_string(k) + "_" + "xyz"[a];
+      if (table.Find(name) < 0) {
+        throw Error(path + ": missing required column '" + name + "' (markers must be m0.." + "m" +
+                    std::to_string(max_marker) + " with _x,_y,_z each)");
+      }
+    }
+  }
   log.markers.resize(table.rows(), 3 * num_markers);
   for (int k = 0; k < num_markers; ++k) {
     const std::string prefix = "m" + std::to_string(k);
     for (int a = 0; a < 3; ++a) {
       const std::string name = prefix + "_" + "xyz"[a];
-      if (table.Find(name) < 0) {
-        throw Error(path + ": missing required column '" + name + "' (markers must be m0.." + "m" +
-                    std::to_string(max_marker) + " with _x,_y,_z each)");
-      }
       const VecX& c = table.Require(name);
       for (Eigen::Index i = 0; i < c.size(); ++i) {
         if (std::isinf(c[i])) {

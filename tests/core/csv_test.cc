@@ -189,6 +189,14 @@ TEST_F(CsvTest, MocapMarkerColumnsMustBeComplete) {
   const std::string hole =
       WriteText(dir_, "hole.csv", "t,m0_x,m0_y,m0_z,m2_x,m2_y,m2_z\n0,1,2,3,4,5,6\n");
   ExpectErrorContains([&] { ReadMocapCsv(hole); }, {"hole.csv", "'m1_x'"});
+  // Regression (fuzz_mocap_csv): a lone high marker index made the reader size 3·(k+1) marker
+  // columns first (an int overflow, then gigabytes); the missing m0_x is named instead.
+  const std::string lone = WriteText(dir_, "lone.csv", "t,m941310544_x\n0,1\n");
+  ExpectErrorContains([&] { ReadMocapCsv(lone); }, {"lone.csv", "'m0_x'", "m941310544"});
+  // An index beyond int is not a marker column (and no longer undefined behaviour).
+  const std::string huge =
+      WriteText(dir_, "huge.csv", "t,m0_x,m0_y,m0_z,m99999999999_x\n0,1,2,3,4\n");
+  EXPECT_EQ(ReadMocapCsv(huge).num_markers(), 1);
 }
 
 TEST_F(CsvTest, ImuRoundTripIsExact) {
