@@ -58,8 +58,10 @@ void DisturbTenPercent(uint64_t seed, sim::SimOutput* sim) {
   const int block = n / 100;
   VecX& flag = *const_cast<VecX*>(sim->truth.extra.Find("mag_disturbed"));
   for (int k = 0; k < 10; ++k) {
-    const Vec3 d =
-        0.3 * sim->true_calibration.field_magnitude * Vec3(g(rng), g(rng), g(rng)).normalized();
+    // Drawn z, y, x in sequence: one order on every compiler (the one gcc gave the former
+    // one-expression form, whose argument order was unspecified).
+    const double dz = g(rng), dy = g(rng), dx = g(rng);
+    const Vec3 d = 0.3 * sim->true_calibration.field_magnitude * Vec3(dx, dy, dz).normalized();
     const int first = (2 * k + 1) * n / 20 - block / 2;
     for (int i = first; i < first + block; ++i) {
       sim->imu.mag.row(i) += d.transpose();

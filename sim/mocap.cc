@@ -59,8 +59,11 @@ MocapSetup DrawMocapSetup(const MocapParams& p, uint64_t seed) {
   s.alignment.time_offset_s = rng.Uniform(-p.time_offset_max_s, p.time_offset_max_s);
   s.alignment.clock_drift_ppm = rng.Uniform(-p.clock_drift_max_ppm, p.clock_drift_max_ppm);
   s.lever_arm_imu_m = rng.NormalVec3(p.lever_arm_std_m);
-  s.origin_enu_m = Vec3(rng.Normal() * p.origin_std_m, rng.Normal() * p.origin_std_m,
-                        rng.Normal() * kOriginVerticalStdM);
+  // Drawn z, y, x in sequence (the order gcc gave the former one-expression form).
+  const double origin_z = rng.Normal() * kOriginVerticalStdM;
+  const double origin_y = rng.Normal() * p.origin_std_m;
+  const double origin_x = rng.Normal() * p.origin_std_m;
+  s.origin_enu_m = Vec3(origin_x, origin_y, origin_z);
   for (int i = 0; i < kMaxMarkers; ++i) {
     // Spread around the cluster like a star: angles roughly evenly spaced, so any three
     // markers are far from collinear.

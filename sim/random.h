@@ -41,7 +41,14 @@ class Rng {
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
   /// Standard normal (Box–Muller, both variates used).
   double Normal();
-  Vec3 NormalVec3(double sigma) { return Vec3(Normal(), Normal(), Normal()) * sigma; }
+  /// Draws z, then y, then x: one order on every compiler (function arguments are evaluated in
+  /// an unspecified order; this is the one gcc used, so existing seeds give the same data).
+  Vec3 NormalVec3(double sigma) {
+    const double z = Normal();
+    const double y = Normal();
+    const double x = Normal();
+    return Vec3(x, y, z) * sigma;
+  }
   /// Uniformly distributed rotation (Shoemake's method, Graphics Gems III).
   Quat UniformRotation();
   /// Exponential waiting time with the given rate (1/s); +inf for rate <= 0.

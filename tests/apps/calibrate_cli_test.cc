@@ -132,31 +132,35 @@ TEST_F(CalibrateCliTest, AnOutputNeverReplacesItsInput) {
 }
 
 TEST_F(CalibrateCliTest, RefusalsNameWhatIsMissingAndWriteNothing) {
+  // The lambdas return Mat3, not Eigen's product expression: that would refer to the
+  // temporaries Rz(t), Rx(t) after they are gone (ASan: stack-use-after-scope).
   // Rotation about the vertical only, 20 s, never at rest.
   const std::string spin = dir_ + "/spin.csv";
-  io::WriteImuCsv(spin, Synthetic([](double t) { return Rz(t); }, 20.0));
+  io::WriteImuCsv(spin, Synthetic([](double t) -> Mat3 { return Rz(t); }, 20.0));
   ExpectRefusal(spin, "", "gyroscope bias refused: no static interval");
   ExpectRefusal(spin, "--no-gyro", "rotation about one axis only");
   // Yaw all round with ±10° of roll: two axes, but the field directions stay near one cone.
   const std::string cone = dir_ + "/cone.csv";
-  io::WriteImuCsv(cone,
-                  Synthetic([](double t) { return Rz(t) * Rx(0.17 * std::sin(0.7 * t)); }, 30.0));
+  io::WriteImuCsv(
+      cone, Synthetic([](double t) -> Mat3 { return Rz(t) * Rx(0.17 * std::sin(0.7 * t)); }, 30.0));
   ExpectRefusal(cone, "--no-gyro --mag-fit symmetric", "direction coverage");
   // Tumbling about all axes, but always moving fast: nothing still for the rotation and dip.
   const std::string tumble = dir_ + "/tumble.csv";
   io::WriteImuCsv(
-      tumble, Synthetic([](double t) { return Rz(1.1 * t) * Rx(1.3 * t) * Rz(0.7 * t); }, 40.0));
+      tumble,
+      Synthetic([](double t) -> Mat3 { return Rz(1.1 * t) * Rx(1.3 * t) * Rz(0.7 * t); }, 40.0));
   ExpectRefusal(tumble, "--no-gyro --mag-fit full", "too few still or slow samples");
   // The same motion with a soft iron of condition 1.5 against an allowed 1.2.
   const std::string iron = dir_ + "/iron.csv";
-  io::WriteImuCsv(iron, Synthetic([](double t) { return Rz(1.1 * t) * Rx(1.3 * t) * Rz(0.7 * t); },
-                                  40.0, Vec3(1.2, 1.0, 0.8).asDiagonal()));
+  io::WriteImuCsv(
+      iron, Synthetic([](double t) -> Mat3 { return Rz(1.1 * t) * Rx(1.3 * t) * Rz(0.7 * t); },
+                      40.0, Vec3(1.2, 1.0, 0.8).asDiagonal()));
   io::WriteFileAtomic(dir_ + "/strict.json", R"({"magnetometer": {"max_condition": 1.2}})");
   ExpectRefusal(iron, "--no-gyro --mag-fit symmetric --params '" + dir_ + "/strict.json'",
                 "near-singular");
   // Too few samples: 1.5 s.
   const std::string shortlog = dir_ + "/short.csv";
-  io::WriteImuCsv(shortlog, Synthetic([](double t) { return Rz(t) * Rx(t); }, 1.5));
+  io::WriteImuCsv(shortlog, Synthetic([](double t) -> Mat3 { return Rz(t) * Rx(t); }, 1.5));
   ExpectRefusal(shortlog, "--no-gyro", "too few samples (150 finite readings, 200 needed)");
   // An unknown params key is an error naming it (strict reading).
   io::WriteFileAtomic(dir_ + "/bad.json", R"({"magnetometer": {"max_conditon": 1.2}})");
