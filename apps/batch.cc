@@ -623,6 +623,9 @@ void Compare(const std::string& a_dir, const std::string& b_dir) {
 }
 
 void Run(const BatchOptions& o) {
+  // Each log's outputs appear by one directory rename when its job succeeded; a failed log
+  // must not take the others' outputs with it, so the batch's own files are not staged.
+  io::LeaveOutputTransaction();
   if (!o.compare.empty()) {
     if (o.out_dir.empty()) throw Error("--compare needs --out-dir (the other run's outputs)");
     Compare(o.out_dir, o.compare);

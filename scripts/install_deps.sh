@@ -7,9 +7,10 @@ set -euo pipefail
 # the build skips the module with a message.
 PKGS=(cmake g++ make pkg-config ccache
       libceres-dev libeigen3-dev libsuitesparse-dev libgoogle-glog-dev
-      libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libmatio-dev
+      libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libmatio-dev zlib1g-dev
       gnuplot-nox pybind11-dev python3-dev python3-numpy python3-pytest
-      parallel)  # GNU parallel: the batch test runs a job list through it
+      parallel  # GNU parallel: the batch test runs a job list through it
+      clang libclang-rt-14-dev)  # clang + its sanitizer/libFuzzer runtimes: scripts/ci_fuzz.sh
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

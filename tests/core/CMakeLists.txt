@@ -10,4 +10,4 @@ mimu_add_test(core_tests
     data_excerpt_test.cc
     imu_checks_test.cc
     parallel_test.cc
-  LIBS mimu_core PkgConfig::MATIO)  # matio: tests write malformed .mat files
+  LIBS mimu_core PkgConfig::MATIO ZLIB::ZLIB)  # matio, zlib: tests write malformed .mat files

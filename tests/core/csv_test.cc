@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "tests/core/expect_error.h"
@@ -187,6 +189,14 @@ TEST_F(CsvTest, MocapMarkerColumnsMustBeComplete) {
   const std::string hole =
       WriteText(dir_, "hole.csv", "t,m0_x,m0_y,m0_z,m2_x,m2_y,m2_z\n0,1,2,3,4,5,6\n");
   ExpectErrorContains([&] { ReadMocapCsv(hole); }, {"hole.csv", "'m1_x'"});
+  // Regression (fuzz_mocap_csv): a lone high marker index made the reader size 3·(k+1) marker
+  // columns first (an int overflow, then gigabytes); the missing m0_x is named instead.
+  const std::string lone = WriteText(dir_, "lone.csv", "t,m941310544_x\n0,1\n");
+  ExpectErrorContains([&] { ReadMocapCsv(lone); }, {"lone.csv", "'m0_x'", "m941310544"});
+  // An index beyond int is not a marker column (and no longer undefined behaviour).
+  const std::string huge =
+      WriteText(dir_, "huge.csv", "t,m0_x,m0_y,m0_z,m99999999999_x\n0,1,2,3,4\n");
+  EXPECT_EQ(ReadMocapCsv(huge).num_markers(), 1);
 }
 
 TEST_F(CsvTest, ImuRoundTripIsExact) {
@@ -299,6 +309,101 @@ TEST_F(CsvTest, WriteIsAtomicAndLeavesNoTemporaryFiles) {
   EXPECT_EQ(files, 1);
   ExpectErrorContains([&] { WriteFileAtomic(dir_ + "/no/such/dir/x.csv", "x"); },
                       {"x.csv", "temporary file"});
+}
+
+/// The names in `dir` (not recursive), sorted.
+std::vector<std::string> Entries(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    names.push_back(e.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST_F(CsvTest, WriteRefusesADirectory) {
+  std::filesystem::create_directories(dir_ + "/d.csv");
+  ExpectErrorContains([&] { WriteFileAtomic(dir_ + "/d.csv", "x"); }, {"d.csv", "directory"});
+  EXPECT_EQ(Entries(dir_), std::vector<std::string>{"d.csv"});
+}
+
+TEST_F(CsvTest, TransactionPublishesOnlyOnCommit) {
+  WriteFileAtomic(dir_ + "/a.txt", "old a\n");
+  {
+    OutputTransaction outputs;
+    WriteFileAtomic(dir_ + "/a.txt", "new a\n");
+    WriteFileAtomic(dir_ + "/b.txt", "first b\n");
+    WriteFileAtomic(dir_ + "/b.txt", "second b\n");  // replaces the staged first
+    CreateOutputDirectories(dir_ + "/sub/deeper");
+    WriteFileAtomic(dir_ + "/sub/deeper/c.txt", "c\n");
+    // Nothing published yet: the old a.txt is intact, b.txt and c.txt are temporaries.
+    EXPECT_EQ(ReadAll(dir_ + "/a.txt"), "old a\n");
+    EXPECT_FALSE(std::filesystem::exists(dir_ + "/b.txt"));
+    EXPECT_FALSE(std::filesystem::exists(dir_ + "/sub/deeper/c.txt"));
+    outputs.Commit();
+  }
+  EXPECT_EQ(ReadAll(dir_ + "/a.txt"), "new a\n");
+  EXPECT_EQ(ReadAll(dir_ + "/b.txt"), "second b\n");
+  EXPECT_EQ(ReadAll(dir_ + "/sub/deeper/c.txt"), "c\n");
+  EXPECT_EQ(Entries(dir_), (std::vector<std::string>{"a.txt", "b.txt", "sub"}));
+  EXPECT_EQ(Entries(dir_ + "/sub/deeper"), std::vector<std::string>{"c.txt"});
+}
+
+TEST_F(CsvTest, TransactionWithoutCommitLeavesNothing) {
+  WriteFileAtomic(dir_ + "/a.txt", "old a\n");
+  std::filesystem::create_directories(dir_ + "/kept");
+  try {
+    OutputTransaction outputs;
+    WriteFileAtomic(dir_ + "/a.txt", "new a\n");
+    CreateOutputDirectories(dir_ + "/made/deeper");
+    CreateOutputDirectories(dir_ + "/kept");  // existed before: not removed
+    WriteFileAtomic(dir_ + "/made/deeper/c.txt", "c\n");
+    WriteFileAtomic(dir_ + "/kept/d.txt", "d\n");
+    WriteFileAtomic(dir_ + "/no/such/dir/e.txt", "e\n");  // the run fails here
+    outputs.Commit();
+    ADD_FAILURE() << "the write into a missing directory did not throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("e.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(ReadAll(dir_ + "/a.txt"), "old a\n");
+  EXPECT_EQ(Entries(dir_), (std::vector<std::string>{"a.txt", "kept"}));
+  EXPECT_TRUE(Entries(dir_ + "/kept").empty());
+  // Outside a transaction, writes are published at once again.
+  WriteFileAtomic(dir_ + "/f.txt", "f\n");
+  EXPECT_EQ(ReadAll(dir_ + "/f.txt"), "f\n");
+}
+
+TEST_F(CsvTest, LeavingTheTransactionPublishesAndWritesThrough) {
+  {
+    OutputTransaction outputs;
+    WriteFileAtomic(dir_ + "/a.txt", "a\n");
+    EXPECT_FALSE(std::filesystem::exists(dir_ + "/a.txt"));
+    LeaveOutputTransaction();  // what was staged is published, later writes go straight out
+    EXPECT_EQ(ReadAll(dir_ + "/a.txt"), "a\n");
+    WriteFileAtomic(dir_ + "/b.txt", "b\n");
+    EXPECT_EQ(ReadAll(dir_ + "/b.txt"), "b\n");
+    std::filesystem::rename(dir_ + "/b.txt", dir_ + "/c.txt");  // the caller's own rename
+    outputs.Commit();                                           // nothing left to do
+  }
+  EXPECT_EQ(Entries(dir_), (std::vector<std::string>{"a.txt", "c.txt"}));
+  // A failing run after leaving keeps what the subcommand published itself.
+  {
+    OutputTransaction outputs;
+    LeaveOutputTransaction();
+    WriteFileAtomic(dir_ + "/d.txt", "d\n");
+  }
+  EXPECT_EQ(ReadAll(dir_ + "/d.txt"), "d\n");
+  // The next transaction stages again.
+  {
+    OutputTransaction outputs;
+    WriteFileAtomic(dir_ + "/e.txt", "e\n");
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/e.txt"));
 }
 
 TEST_F(CsvTest, LargeFileRoundTrips) {
