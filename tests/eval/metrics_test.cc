@@ -79,6 +79,45 @@ TEST(ErrorAnglesTest, ExactNearZero) {
   EXPECT_EQ(ErrorAngles(q_ref, q_ref).total, 0.0);
 }
 
+// q and −q are one rotation: the error angles, and so every RMSE, must not see the sign of
+// either quaternion, including errors near 180° (where 2·acos|w| has its kink).
+TEST(ErrorAnglesTest, SignOfEitherQuaternionDoesNotMatter) {
+  auto neg = [](const Quat& q) { return Quat(-q.w(), -q.x(), -q.y(), -q.z()); };
+  const Quat ref = QuatFromEulerZyx(0.3, -0.2, 2.9);
+  for (const double deg : {0.001, 30.0, 179.0, 179.999}) {
+    const Quat est =
+        Quat(Eigen::AngleAxisd(deg * kDegToRad, Vec3(0.3, -1.0, 0.5).normalized())) * ref;
+    const QuatErrorAngles e = ErrorAngles(est, ref);
+    EXPECT_NEAR(e.total, deg * kDegToRad, 1e-9) << deg;
+    for (const QuatErrorAngles& f : {ErrorAngles(neg(est), ref), ErrorAngles(est, neg(ref)),
+                                     ErrorAngles(neg(est), neg(ref))}) {
+      EXPECT_NEAR(f.total, e.total, 1e-12) << deg;
+      EXPECT_NEAR(f.heading, e.heading, 1e-12) << deg;
+      EXPECT_NEAR(f.inclination, e.inclination, 1e-12) << deg;
+      EXPECT_NEAR(f.heading_signed, e.heading_signed, 1e-12) << deg;
+    }
+  }
+  // A trajectory whose samples alternate in sign scores as the same trajectory.
+  Trajectory ref_t, est_t;
+  ref_t.Resize(6);
+  est_t.Resize(6);
+  for (int k = 0; k < 6; ++k) {
+    ref_t.t[k] = est_t.t[k] = 0.01 * k;
+    const Quat r = QuatFromEulerZyx(0.1 * k, -0.05 * k, 0.7 * k);
+    const Quat q = QuatFromYaw(0.02 * (k + 1)) * r;
+    ref_t.set_q(k, r);
+    est_t.set_q(k, k % 2 ? neg(q) : q);
+  }
+  Trajectory est_same = est_t;
+  for (int k = 0; k < 6; ++k) est_same.set_q(k, k % 2 ? neg(est_t.q(k)) : est_t.q(k));
+  const OrientationMetrics a = ScoreOrientation(est_t, ref_t);
+  const OrientationMetrics b = ScoreOrientation(est_same, ref_t);
+  EXPECT_NEAR(a.all.total_deg, b.all.total_deg, 1e-12);
+  EXPECT_NEAR(a.all.yaw_deg, b.all.yaw_deg, 1e-12);
+  EXPECT_NEAR(a.all.heading_deg, b.all.heading_deg, 1e-12);
+  EXPECT_GT(a.all.total_deg, 0.5);
+}
+
 TEST(ScoreTest, RmseOfKnownHeadingErrors) {
   // Heading errors 1, 2, 3, 4°: RMSE = sqrt((1 + 4 + 9 + 16) / 4) = sqrt(7.5)°. A left Rz only
   // changes yaw in ZYX (Rz(θ) Rz(ψ) Ry Rx), so roll/pitch errors are 0 and yaw RMSE = sqrt(7.5).

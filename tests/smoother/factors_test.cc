@@ -417,6 +417,48 @@ TEST(SmootherFactorResidualTest, MagHeadingIsMinusSineOfTheEarthFrameHeadingErro
   EXPECT_GT(std::abs(Residual(*heading, {tilt_y.v, kHardIron.data()})[0]), 0.5);
 }
 
+// q and −q are the same rotation: every residual that takes a knot orientation must give the
+// same value for either sign, also with relative rotations near π (where SmallLog's sign
+// choice switches), so that a knot whose initial value or Ceres step crosses the w = 0
+// hemisphere boundary is not penalised.
+TEST(SmootherFactorResidualTest, SignFlippedOrientationsGiveTheSameResiduals) {
+  const ExactLog r = MakeRotatingLog(60);
+  const int s0 = 5, s1 = 48;
+  const KnotInterval k = Preintegrate(r.log, s0, s1, kGyrBias, Noise());
+  auto flipped = [](const Quat& q) { return Quat(-q.w(), -q.x(), -q.y(), -q.z()); };
+  const QuatBlock qi(r.q[s0]), qj(r.q[s1]), qi_neg(flipped(r.q[s0])), qj_neg(flipped(r.q[s1]));
+  // Off the truth, so that the residuals are not all zero.
+  const Quat off = r.q[s1] * QuatExp(Vec3(0.02, -0.01, 0.03));
+  const QuatBlock qo(off), qo_neg(flipped(off));
+  const CostPtr gyro(GyroFactor::Create(k));
+  const Eigen::VectorXd g = Residual(*gyro, {qi.v, qo.v, kGyrBias.data()});
+  EXPECT_GT(g.norm(), 1.0);
+  for (const auto& [a, b] : {std::make_pair(&qi_neg, &qo), std::make_pair(&qi, &qo_neg),
+                             std::make_pair(&qi_neg, &qo_neg)}) {
+    EXPECT_LT((Residual(*gyro, {a->v, b->v, kGyrBias.data()}) - g).norm(), 1e-9 * g.norm());
+  }
+  const double info = 1.0 / (0.3 * kFieldUt);
+  const double f[2] = {kFieldUt, kDipRad};
+  const CostPtr full(MagFullFactor::Create(k, info));
+  const CostPtr heading(MagHeadingFactor::Create(k, info));
+  const QuatBlock yawed(QuatFromYaw(0.4) * r.q[s0]), yawed_neg(flipped(QuatFromYaw(0.4) * r.q[s0]));
+  EXPECT_LT((Residual(*full, {yawed_neg.v, f, kHardIron.data()}) -
+             Residual(*full, {yawed.v, f, kHardIron.data()}))
+                .norm(),
+            1e-12);
+  EXPECT_NEAR(Residual(*heading, {yawed_neg.v, kHardIron.data()})[0],
+              Residual(*heading, {yawed.v, kHardIron.data()})[0], 1e-12);
+  // Rest between knots 179.9° apart about a fixed axis, either sign: the residual's size is the
+  // angle the other way round (SmallLog is 2·sin(θ/2)·axis for the shorter arc).
+  const CostPtr rest(RestFactor::Create(1.0));
+  const Quat a = QuatFromEulerZyx(0.2, 0.4, -1.1);
+  const Quat b = a * Quat(Eigen::AngleAxisd(179.9 * kDegToRad, Vec3(1, 2, -1).normalized()));
+  const QuatBlock ba(a), bb(b), bb_neg(flipped(b));
+  const Eigen::VectorXd rp = Residual(*rest, {ba.v, bb.v});
+  EXPECT_NEAR(rp.norm(), 2.0 * std::sin(0.5 * 179.9 * kDegToRad), 1e-9);
+  EXPECT_LT((Residual(*rest, {ba.v, bb_neg.v}) - rp).norm(), 1e-12);
+}
+
 TEST(SmootherFactorResidualTest, RestIsTheRelativeRotation) {
   const CostPtr cost(RestFactor::Create(100.0));
   const Quat qi = QuatFromEulerZyx(0.2, 0.4, -1.1);
