@@ -52,6 +52,38 @@ inline ImuLog ReadImuChecked(const std::string& path, bool strict) {
   return log;
 }
 
+/// --gaps of the estimators (smooth, filter): what to do with timestamp gaps
+/// (core/imu_checks.h). "warn" (default): the warning, the log estimated as one; "refuse": an
+/// error naming the first gap; "split": each stretch between gaps estimated on its own (the
+/// estimator starts afresh after a gap) and the outputs joined in time order.
+inline void AddGapsOption(CLI::App* cmd, std::string* gaps) {
+  cmd->add_option("--gaps", *gaps,
+                  "timestamp gaps (steps > 5 median sample intervals): warn and estimate the "
+                  "log as one, refuse, or split and estimate each stretch on its own")
+      ->check(CLI::IsMember({"warn", "refuse", "split"}))
+      ->capture_default_str();
+}
+
+/// The stretches to estimate for --gaps `mode`: one (warn), one or an error (refuse), or one per
+/// stretch between gaps (split). A stretch of fewer than `min_samples` samples under split is
+/// an error naming it.
+inline std::vector<LogSegment> SegmentsForGaps(const ImuLog& log, const std::string& mode,
+                                               const std::string& path, int min_samples) {
+  const std::vector<LogSegment> seg = GapSegments(log);
+  if (mode == "warn" || seg.size() == 1) return {LogSegment{0, log.size()}};
+  if (mode == "refuse") throw Error(DescribeGaps(log, path) + "; refused under --gaps refuse");
+  for (size_t i = 0; i < seg.size(); ++i) {
+    if (seg[i].end - seg[i].begin < min_samples) {
+      throw Error(path + ": --gaps split: stretch " + std::to_string(i + 1) + " of " +
+                  std::to_string(seg.size()) + " (rows " + std::to_string(seg[i].begin + 2) + "-" +
+                  std::to_string(seg[i].end + 1) + ") has " +
+                  std::to_string(seg[i].end - seg[i].begin) + " samples, fewer than the " +
+                  std::to_string(min_samples) + " an estimate needs");
+    }
+  }
+  return seg;
+}
+
 /// The --strict flag of every subcommand that reads an IMU log.
 inline void AddStrictFlag(CLI::App* cmd, bool* strict) {
   cmd->add_flag("--strict", *strict,

@@ -22,7 +22,8 @@ struct FilterOptions {
   std::string calibration;
   std::string params;
   std::string out;
-  bool strict = false;  ///< --strict: plausibility findings are errors
+  std::string gaps = "warn";  ///< --gaps: warn | refuse | split (apps/commands.h)
+  bool strict = false;        ///< --strict: plausibility findings are errors
 };
 
 void Run(const FilterOptions& opt) {
@@ -52,7 +53,15 @@ void Run(const FilterOptions& opt) {
       throw Error(opt.params + ": " + e.what());
     }
   }();
-  const Trajectory traj = filters::RunFilter(config, log);
+  // Under --gaps split the filter restarts after each gap, as on a log of its own.
+  std::vector<Trajectory> parts;
+  for (const LogSegment& s : SegmentsForGaps(log, opt.gaps, opt.input, 2)) {
+    parts.push_back(filters::RunFilter(config, SliceImuLog(log, s.begin, s.end)));
+  }
+  const Trajectory traj = parts.size() == 1 ? parts[0] : ConcatTrajectories(parts);
+  if (parts.size() > 1) {
+    std::cout << opt.method << ": --gaps split: " << parts.size() << " stretches filtered apart\n";
+  }
   io::WriteTrajectoryCsv(opt.out, traj);
   const VecX& rejected = *traj.extra.Find("mag_rejected");
   std::cout << opt.method << ": " << traj.size() << " samples, magnetometer rejected in "
@@ -73,6 +82,7 @@ void Register(CLI::App& app) {
   cmd->add_option("--params", opt->params,
                   "filter params JSON (keys per filter; \"preset\" picks a named default set)");
   cmd->add_option("--out", opt->out, "output trajectory CSV")->required();
+  AddGapsOption(cmd, &opt->gaps);
   AddStrictFlag(cmd, &opt->strict);
   cmd->callback([opt] { Run(*opt); });
 }

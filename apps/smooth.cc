@@ -15,8 +15,9 @@ namespace {
 
 struct SmoothOptions {
   std::string input, calibration, params, out, summary, covariance;
-  bool strict = false;  ///< --strict: plausibility findings are errors
-  int threads = 0;      ///< --threads: Ceres threads; 0 keeps solver.num_threads
+  std::string gaps = "warn";  ///< --gaps: warn | refuse | split (apps/commands.h)
+  bool strict = false;        ///< --strict: plausibility findings are errors
+  int threads = 0;            ///< --threads: Ceres threads; 0 keeps solver.num_threads
 };
 
 void Run(const SmoothOptions& o) {
@@ -34,7 +35,37 @@ void Run(const SmoothOptions& o) {
   if (!o.calibration.empty()) {
     params.magnetometer.self_calibration.mode = smoother::SelfCalibrationMode::kOff;
   }
-  const smoother::SmootherResult r = smoother::Smooth(log, params);
+  // Under --gaps split each stretch between gaps is smoothed as a log of its own and the
+  // outputs joined; the summary then lists the stretches' summaries under "segments".
+  const std::vector<LogSegment> segments = SegmentsForGaps(log, o.gaps, o.input, 2);
+  std::vector<smoother::SmootherResult> results;
+  for (size_t i = 0; i < segments.size(); ++i) {
+    try {
+      results.push_back(
+          smoother::Smooth(SliceImuLog(log, segments[i].begin, segments[i].end), params));
+    } catch (const Error& e) {
+      if (segments.size() == 1) throw;
+      throw Error(o.input + ": --gaps split: stretch " + std::to_string(i + 1) + " of " +
+                  std::to_string(segments.size()) + ": " + e.what());
+    }
+  }
+  smoother::SmootherResult r = results[0];
+  if (results.size() > 1) {
+    std::vector<Trajectory> parts;
+    for (const auto& x : results) parts.push_back(x.trajectory);
+    r.trajectory = ConcatTrajectories(parts);
+    for (size_t i = 1; i < results.size(); ++i) {
+      VecX t(r.knot_t.size() + results[i].knot_t.size());
+      t << r.knot_t, results[i].knot_t;
+      r.knot_t = t;
+      if (r.knot_covariance.empty() || results[i].knot_covariance.empty()) {
+        r.knot_covariance.clear();
+      } else {
+        r.knot_covariance.insert(r.knot_covariance.end(), results[i].knot_covariance.begin(),
+                                 results[i].knot_covariance.end());
+      }
+    }
+  }
   // Every output is checked before the first is written, so a failure leaves none behind.
   // (Smooth() itself throws when Ceres finds no usable solution.)
   if (!o.covariance.empty() && r.knot_covariance.empty()) {
@@ -44,6 +75,18 @@ void Run(const SmoothOptions& o) {
   }
   io::WriteTrajectoryCsv(o.out, r.trajectory);
   io::Json summary = io::WriteParams(r.summary);
+  if (results.size() > 1) {
+    summary = io::Json::object();
+    summary["segments"] = io::Json::array();
+    for (size_t i = 0; i < results.size(); ++i) {
+      io::Json s = io::WriteParams(results[i].summary);
+      s["first_row"] = segments[i].begin + 2;  // CSV line numbers (the header is line 1)
+      s["t_start"] = log.t[segments[i].begin];
+      s["t_end"] = log.t[segments[i].end - 1];
+      s["samples"] = segments[i].end - segments[i].begin;
+      summary["segments"].push_back(std::move(s));
+    }
+  }
   summary["input"] = o.input;
   summary["samples"] = log.size();
   summary["params"] = io::WriteParams(params);
@@ -63,6 +106,10 @@ void Run(const SmoothOptions& o) {
         for (int b = 0; b < 3; ++b) table.columns[1 + 3 * a + b][i] = r.knot_covariance[i](a, b);
     }
     io::WriteCsv(o.covariance, table);
+  }
+  if (results.size() > 1) {
+    std::cout << "--gaps split: " << results.size() << " stretches smoothed apart; the figures "
+              << "below are the first stretch's (all in the summary's \"segments\")\n";
   }
   std::cout << "smoothed " << log.size() << " samples (" << r.summary.num_knots << " knots) in "
             << r.summary.total_time_s << " s; magnetometer rejected "
@@ -118,6 +165,7 @@ void Register(CLI::App& app) {
                   "Ceres threads, overriding solver.num_threads (1: the result does not depend "
                   "on thread scheduling; mimu batch uses 1)")
       ->check(CLI::PositiveNumber);
+  AddGapsOption(cmd, &opts->gaps);
   AddStrictFlag(cmd, &opts->strict);
   cmd->callback([opts]() { Run(*opts); });
 }

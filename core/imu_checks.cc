@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/error.h"
 #include "core/signal.h"
 
 // Rows in the messages are data rows counted from 1 (the CSV's line after the header is row 1).
@@ -23,29 +24,13 @@ std::vector<double> RowNorms(const MatX3& m) {
   return n;
 }
 
-void CheckGaps(const ImuLog& log, const std::string& src, const ImuCheckParams& p,
-               std::vector<std::string>* out) {
+/// The median sample interval, s (0 for fewer than 3 samples: no gap can be told).
+double MedianInterval(const ImuLog& log) {
   const int n = log.size();
-  if (n < 3) return;
+  if (n < 3) return 0.0;
   std::vector<double> dt(n - 1);
   for (int i = 1; i < n; ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
-  const double med = Median(dt);
-  int gaps = 0, first = -1;
-  double longest = 0.0;
-  for (int i = 1; i < n; ++i) {
-    const double d = log.t[i] - log.t[i - 1];
-    if (d > p.gap_periods * med) {
-      if (first < 0) first = i;
-      ++gaps;
-      longest = std::max(longest, d);
-    }
-  }
-  if (gaps == 0) return;
-  out->push_back(src + ": " + std::to_string(gaps) + " timestamp gap(s) longer than " +
-                 Num(p.gap_periods) + " sample periods (median " + Num(1e3 * med) +
-                 " ms), the first before row " + std::to_string(first + 1) +
-                 " (t = " + Num(log.t[first], 6) + " s, after t = " + Num(log.t[first - 1], 6) +
-                 " s), the longest " + Num(longest) + " s: dropped packets or a paused recording");
+  return Median(dt);
 }
 
 void CheckSaturation(const char* name, const MatX3& m, const std::string& src,
@@ -91,7 +76,8 @@ std::vector<std::string> CheckImuLog(const ImuLog& log, const std::string& src,
                                      const ImuCheckParams& p) {
   std::vector<std::string> out;
   if (log.size() == 0) return out;
-  CheckGaps(log, src, p, &out);
+  const std::string gaps = DescribeGaps(log, src, p);
+  if (!gaps.empty()) out.push_back(gaps);
   const double gyr_high = Quantile(RowNorms(log.gyr), 0.999);
   if (gyr_high > p.max_gyr_rad_s) {
     out.push_back(src + ": the gyroscope's 99.9th percentile rate is " + Num(gyr_high) +
@@ -124,6 +110,58 @@ std::vector<std::string> CheckImuLog(const ImuLog& log, const std::string& src,
   CheckSaturation("gyr", log.gyr, src, p, &out);
   CheckSaturation("acc", log.acc, src, p, &out);
   if (log.has_mag()) CheckSaturation("mag", log.mag, src, p, &out);
+  return out;
+}
+
+std::vector<LogSegment> GapSegments(const ImuLog& log, const ImuCheckParams& p) {
+  const int n = log.size();
+  const double med = MedianInterval(log);
+  std::vector<LogSegment> out;
+  LogSegment cur;
+  for (int i = 1; i < n && med > 0.0; ++i) {
+    if (log.t[i] - log.t[i - 1] > p.gap_periods * med) {
+      cur.end = i;
+      out.push_back(cur);
+      cur.begin = i;
+    }
+  }
+  cur.end = n;
+  out.push_back(cur);
+  return out;
+}
+
+std::string DescribeGaps(const ImuLog& log, const std::string& src, const ImuCheckParams& p) {
+  const double med = MedianInterval(log);
+  if (med <= 0.0) return "";
+  int gaps = 0, first = -1;
+  double longest = 0.0;
+  for (int i = 1; i < log.size(); ++i) {
+    const double d = log.t[i] - log.t[i - 1];
+    if (d > p.gap_periods * med) {
+      if (first < 0) first = i;
+      ++gaps;
+      longest = std::max(longest, d);
+    }
+  }
+  if (gaps == 0) return "";
+  return src + ": " + std::to_string(gaps) + " timestamp gap(s) longer than " + Num(p.gap_periods) +
+         " sample periods (median " + Num(1e3 * med) + " ms), the first before row " +
+         std::to_string(first + 1) + " (t = " + Num(log.t[first], 6) +
+         " s, after t = " + Num(log.t[first - 1], 6) + " s), the longest " + Num(longest) +
+         " s: dropped packets or a paused recording";
+}
+
+ImuLog SliceImuLog(const ImuLog& log, int begin, int end) {
+  if (begin < 0 || end > log.size() || begin >= end) {
+    throw Error("samples [" + std::to_string(begin) + ", " + std::to_string(end) +
+                ") are empty or outside the log's " + std::to_string(log.size()));
+  }
+  const int n = end - begin;
+  ImuLog out = log;
+  out.t = log.t.segment(begin, n);
+  out.gyr = log.gyr.middleRows(begin, n);
+  out.acc = log.acc.middleRows(begin, n);
+  out.mag = log.has_mag() ? MatX3(log.mag.middleRows(begin, n)) : MatX3(0, 3);
   return out;
 }
 

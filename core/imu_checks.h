@@ -41,6 +41,19 @@ struct ImuCheckParams {
 std::vector<std::string> CheckImuLog(const ImuLog& log, const std::string& source,
                                      const ImuCheckParams& p = {});
 
+/// A stretch of a log between timestamp gaps: samples [begin, end).
+struct LogSegment {
+  int begin = 0, end = 0;
+};
+/// The log cut at every timestamp gap (a step longer than p.gap_periods median sample
+/// intervals, as CheckImuLog reports it): one segment when there is none.
+std::vector<LogSegment> GapSegments(const ImuLog& log, const ImuCheckParams& p = {});
+/// CheckImuLog's line about the gaps ("" when none).
+std::string DescribeGaps(const ImuLog& log, const std::string& source,
+                         const ImuCheckParams& p = {});
+/// Samples [begin, end) of a log, timestamps kept. Throws mimu::Error when out of range.
+ImuLog SliceImuLog(const ImuLog& log, int begin, int end);
+
 }  // namespace mimu
 
 #endif  // MIMU_CORE_IMU_CHECKS_H_

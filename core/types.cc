@@ -124,4 +124,40 @@ ImuLog Calibration::Invert(const ImuLog& cal) const {
   return out;
 }
 
+Trajectory ConcatTrajectories(const std::vector<Trajectory>& parts) {
+  Trajectory out;
+  if (parts.empty()) return out;
+  int n = 0;
+  for (const Trajectory& p : parts) {
+    if (p.has_bias() != parts[0].has_bias() ||
+        p.extra.columns.size() != parts[0].extra.columns.size()) {
+      throw Error("joining trajectories: the parts carry different columns");
+    }
+    for (const auto& c : parts[0].extra.columns) {
+      if (!p.extra.Has(c.first)) {
+        throw Error("joining trajectories: a part lacks the column '" + c.first + "'");
+      }
+    }
+    n += p.size();
+  }
+  out.t.resize(n);
+  out.q_wxyz.resize(n, 4);
+  out.gyr_bias.resize(parts[0].has_bias() ? n : 0, 3);
+  std::vector<VecX> extra(parts[0].extra.columns.size(), VecX(n));
+  int at = 0;
+  for (const Trajectory& p : parts) {
+    const int m = p.size();
+    out.t.segment(at, m) = p.t;
+    out.q_wxyz.middleRows(at, m) = p.q_wxyz;
+    if (p.has_bias()) out.gyr_bias.middleRows(at, m) = p.gyr_bias;
+    for (size_t c = 0; c < extra.size(); ++c) {
+      extra[c].segment(at, m) = *p.extra.Find(parts[0].extra.columns[c].first);
+    }
+    at += m;
+  }
+  for (size_t c = 0; c < extra.size(); ++c)
+    out.extra.Set(parts[0].extra.columns[c].first, extra[c]);
+  return out;
+}
+
 }  // namespace mimu

@@ -66,6 +66,10 @@ struct Trajectory {
   void Validate(const std::string& source) const;
 };
 
+/// The parts one after the other (e.g. the stretches of a log split at its gaps). They must
+/// carry the same extra columns and all or none a gyro bias; throws mimu::Error otherwise.
+Trajectory ConcatTrajectories(const std::vector<Trajectory>& parts);
+
 /// A motion-capture log on the mocap clock. q_wxyz is the marker-cluster frame's orientation
 /// in the mocap world frame (q_mocap_marker), rows of NaN for missing frames; 0 rows when only
 /// markers are present. markers holds M markers' positions (m) as N x 3M columns
