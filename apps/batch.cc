@@ -324,13 +324,15 @@ class BatchRunner {
   BatchRunner(const BatchOptions& o, std::vector<Job> jobs, const BatchCommand& cmd)
       : o_(o), jobs_(std::move(jobs)), cmd_(cmd), out_(fs::absolute(o.out_dir)) {
     user_args_.assign(o.command.begin() + 1, o.command.end());
-    for (const auto& [option, value] : cmd_.defaults) {
+    for (const auto& d : cmd_.defaults) {
+      // A named copy: C++17 lambdas cannot capture structured bindings (clang refuses).
+      const std::string& option = d.first;
       const bool given = std::any_of(user_args_.begin(), user_args_.end(), [&](const auto& a) {
         return a == option || a.rfind(option + "=", 0) == 0;
       });
       if (!given) {
         user_args_.push_back(option);
-        user_args_.push_back(value);
+        user_args_.push_back(d.second);
       }
     }
     char host[256] = "host";
