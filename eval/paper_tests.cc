@@ -254,13 +254,14 @@ PaperTestResult ScorePaperTest(const sim::SimOutput& sim, const Trajectory& esti
 }
 
 PaperTestResult RunPaperTest(const sim::SimOutput& sim, const LogEstimator& estimator,
-                             const PaperTestOptions& options) {
+                             const PaperTestOptions& options, Trajectory* estimate) {
   const ImuLog calibrated = CalibratedLog(sim);
   const auto start = std::chrono::steady_clock::now();
-  const Trajectory estimate = estimator(calibrated);
+  Trajectory e = estimator(calibrated);
   const auto stop = std::chrono::steady_clock::now();
-  PaperTestResult r = ScorePaperTest(sim, estimate, options);
+  PaperTestResult r = ScorePaperTest(sim, e, options);
   r.runtime_s = std::chrono::duration<double>(stop - start).count();
+  if (estimate != nullptr) *estimate = std::move(e);
   return r;
 }
 
@@ -270,11 +271,12 @@ PaperTestResult RunPaperTest(const std::string& test, uint64_t seed, const LogEs
 }
 
 PaperTestResult RunPaperTestMethod(const sim::SimOutput& sim, const std::string& method,
-                                   const nlohmann::json& params, const PaperTestOptions& options) {
+                                   const nlohmann::json& params, const PaperTestOptions& options,
+                                   Trajectory* estimate) {
   const nlohmann::json p = options.apply_protocol
                                ? ProtocolParams(sim::ScenarioName(sim.scenario), method, params)
                                : params;
-  PaperTestResult r = RunPaperTest(sim, MakeEstimator(method, p), options);
+  PaperTestResult r = RunPaperTest(sim, MakeEstimator(method, p), options, estimate);
   r.method = method;
   return r;
 }
@@ -428,27 +430,20 @@ PaperEvaluation EvaluatePaperTests(const PaperEvaluationSpec& spec) {
     const uint64_t seed = spec.seeds[u % n_seeds];
     const auto start = std::chrono::steady_clock::now();
     const sim::SimOutput sim = SimulatePaperTest(test, seed, spec.options);
-    const ImuLog calibrated = CalibratedLog(sim);
     std::map<std::string, PaperTestResult> by_method;
     Trajectory smoothed;
     ScoreOptions so;
     so.static_threshold_rad_s = spec.options.static_threshold_rad_s;
+    const MatX3 gyr = CalibratedLog(sim).gyr;  // the static/dynamic split, as ScorePaperTest's
     for (const auto& method : order) {
-      const nlohmann::json p = spec.options.apply_protocol
-                                   ? ProtocolParams(test, method, params_of(method))
-                                   : params_of(method);
-      const LogEstimator estimator = MakeEstimator(method, p);
-      const auto t0 = std::chrono::steady_clock::now();
-      const Trajectory estimate = estimator(calibrated);
-      const auto t1 = std::chrono::steady_clock::now();
-      PaperTestResult r = ScorePaperTest(sim, estimate, spec.options);
-      r.runtime_s = std::chrono::duration<double>(t1 - t0).count();
-      r.method = method;
+      Trajectory estimate;
+      PaperTestResult r =
+          RunPaperTestMethod(sim, method, params_of(method), spec.options, &estimate);
       if (with_smoother && method == "smoother") {
         smoothed = estimate;
       } else if (with_smoother) {
         r.scored_vs_smoother = true;
-        r.accuracy_vs_smoother = ScoreOrientation(estimate, smoothed, VecX(), calibrated.gyr, so);
+        r.accuracy_vs_smoother = ScoreOrientation(estimate, smoothed, VecX(), gyr, so);
       }
       if (spec.on_estimate) {
         std::lock_guard<std::mutex> lock(mutex);

@@ -160,8 +160,9 @@ PaperTestResult ScorePaperTest(const sim::SimOutput& sim, const Trajectory& esti
                                const PaperTestOptions& options = {});
 
 /// Runs `estimator` on the calibrated log of `sim` and scores it (the runtime is measured).
+/// `estimate` (optional) receives the estimate.
 PaperTestResult RunPaperTest(const sim::SimOutput& sim, const LogEstimator& estimator,
-                             const PaperTestOptions& options = {});
+                             const PaperTestOptions& options = {}, Trajectory* estimate = nullptr);
 /// Simulates and runs in one call.
 PaperTestResult RunPaperTest(const std::string& test, uint64_t seed, const LogEstimator& estimator,
                              const PaperTestOptions& options = {});
@@ -169,7 +170,8 @@ PaperTestResult RunPaperTest(const std::string& test, uint64_t seed, const LogEs
 /// options.apply_protocol is false; sets result.method.
 PaperTestResult RunPaperTestMethod(const sim::SimOutput& sim, const std::string& method,
                                    const nlohmann::json& params,
-                                   const PaperTestOptions& options = {});
+                                   const PaperTestOptions& options = {},
+                                   Trajectory* estimate = nullptr);
 
 // ---------------------------------------------------------------------------------------------
 // Over seeds (Tables 3–5).

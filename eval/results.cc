@@ -51,6 +51,31 @@ void AddTrialEntries(nlohmann::json* trials, const std::vector<BroadRunResult>& 
   }
 }
 
+/// A BROAD group's member trials' metrics per method.
+struct GroupMembers {
+  std::string group;
+  std::map<std::string, std::vector<OrientationMetrics>> by_method;
+};
+
+/// The groups of the runs' trials, in the order the trials name them (all_trials, undisturbed,
+/// rotation, ...), each with its members' metrics per method.
+std::vector<GroupMembers> MembersOfGroups(const BroadResults& r) {
+  std::vector<GroupMembers> out;
+  for (const BroadRunResult& run : r.runs) {
+    for (const BroadTrialResult& t : run.trials) {
+      auto it = r.groups.find(t.name);
+      if (it == r.groups.end()) continue;
+      for (const std::string& g : it->second) {
+        auto m = std::find_if(out.begin(), out.end(),
+                              [&g](const GroupMembers& x) { return x.group == g; });
+        if (m == out.end()) m = out.insert(out.end(), GroupMembers{g, {}});
+        m->by_method[run.method].push_back(t.metrics);
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::map<std::string, std::vector<std::string>> ReadBroadGroups(const std::string& dir) {
@@ -89,19 +114,11 @@ nlohmann::json ResultsJson(const BroadResults& r) {
   j["mean"] = mean;
   // Groups: the mean of the member trials present in this run.
   nlohmann::json groups = nlohmann::json::object();
-  std::map<std::string, std::map<std::string, std::vector<OrientationMetrics>>> members;
-  for (const BroadRunResult& run : r.runs) {
-    for (const BroadTrialResult& t : run.trials) {
-      auto it = r.groups.find(t.name);
-      if (it == r.groups.end()) continue;
-      for (const std::string& g : it->second) members[g][run.method].push_back(t.metrics);
-    }
-  }
-  for (const auto& [g, by_method] : members) {
-    for (const auto& [method, metrics] : by_method) {
+  for (const GroupMembers& g : MembersOfGroups(r)) {
+    for (const auto& [method, metrics] : g.by_method) {
       nlohmann::json m = MeanOfTrials(metrics).ToJson();
       m["trials"] = metrics.size();
-      groups[g][method] = m;
+      groups[g.group][method] = m;
     }
   }
   j["groups"] = groups;
@@ -114,32 +131,11 @@ TextTable BroadGroupTable(const BroadResults& r) {
   std::vector<std::string> head = {"group", "trials"};
   for (const BroadRunResult& run : r.runs) head.push_back(run.method + " total");
   TextTable t(head);
-  if (r.runs.empty()) return t;
-  // Groups in the order the trials name them (all_trials, undisturbed, rotation, ...).
-  std::vector<std::string> order;
-  for (const BroadTrialResult& tr : r.runs[0].trials) {
-    auto it = r.groups.find(tr.name);
-    if (it == r.groups.end()) continue;
-    for (const std::string& g : it->second) {
-      if (std::find(order.begin(), order.end(), g) == order.end()) order.push_back(g);
-    }
-  }
-  for (const std::string& g : order) {
-    std::vector<std::string> row = {g, ""};
-    int members = 0;
+  for (const GroupMembers& g : MembersOfGroups(r)) {
+    std::vector<std::string> row = {g.group, std::to_string(g.by_method.begin()->second.size())};
     for (const BroadRunResult& run : r.runs) {
-      std::vector<OrientationMetrics> m;
-      for (const BroadTrialResult& tr : run.trials) {
-        auto it = r.groups.find(tr.name);
-        if (it != r.groups.end() &&
-            std::find(it->second.begin(), it->second.end(), g) != it->second.end()) {
-          m.push_back(tr.metrics);
-        }
-      }
-      members = static_cast<int>(m.size());
-      row.push_back(FormatNumber(MeanOfTrials(m).all.total_deg, 2));
+      row.push_back(FormatNumber(MeanOfTrials(g.by_method.at(run.method)).all.total_deg, 2));
     }
-    row[1] = std::to_string(members);
     t.AddRow(row);
   }
   return t;
