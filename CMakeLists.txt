@@ -29,8 +29,11 @@ if(MIMU_BUILD_FUZZERS)
   endif()
   # Every library is instrumented for coverage and checked by ASan/UBSan; only the fuzz
   # targets link libFuzzer's main (-fsanitize=fuzzer, fuzz/CMakeLists.txt).
+  # -gline-tables-only (after the configuration's -g, so it wins): file:line in every
+  # sanitizer stack at 30 % less compile time and 1/7 of the objects' size than full -g
+  # (smoother/problem.cc, clang 14: 92 s against 131 s).
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+                      -fno-sanitize-recover=undefined -gline-tables-only)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -445,9 +445,11 @@ BodyAlignment AlignBody(const ImuLog& imu, const Trajectory& mocap, const BodyAl
     throw Error("alignment: the body/time fit failed (Ceres: " + summary.message + ")");
   }
   out.solver_iterations = static_cast<int>(summary.iterations.size());
+  // Issue 17: a fit stopped by its iteration cap is not a result.
   if (summary.termination_type == ceres::NO_CONVERGENCE) {
-    out.warnings.push_back("the body/time fit did not converge in " +
-                           std::to_string(p.max_iterations) + " iterations");
+    throw Error("alignment: the body/time fit did not converge in " +
+                std::to_string(p.max_iterations) +
+                " iterations (raise body.max_iterations with --params)");
   }
   const Mat3 r = r0 * So3Exp(Vec3(delta[0], delta[1], delta[2]));
   out.q_imu_marker = QuatFromMatrix(r).normalized();

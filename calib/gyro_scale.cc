@@ -110,6 +110,11 @@ GyroScaleFit FitGyroScale(const ImuLog& raw, const MatX3& acc, const Vec3& bias,
     fit.why_not = "the fit did not converge (" + summary.message + ")";
     return fit;
   }
+  if (summary.termination_type == ceres::NO_CONVERGENCE) {
+    fit.why_not = "the fit did not converge in " + std::to_string(p.max_iterations) +
+                  " iterations (gyroscope_scale.max_iterations)";
+    return fit;
+  }
   fit.rms_after_deg = rms(S.data());
   fit.scale = S;
   fit.ok = true;

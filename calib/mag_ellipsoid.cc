@@ -533,6 +533,10 @@ void Refine(const std::vector<Vec3>& pts, const StillSamples& still, MagFitType 
   if (!summary.IsSolutionUsable() || !(e->F > 0.0)) {
     Refuse(type, "the refinement did not converge (" + summary.message + ")");
   }
+  if (summary.termination_type == ceres::NO_CONVERGENCE) {
+    Refuse(type, "the refinement did not converge in " + std::to_string(p.max_iterations) +
+                     " iterations (magnetometer.max_iterations)");
+  }
   const Mat3 A = SoftIron(e->d, e->o);
   if (!A.allFinite()) Refuse(type, "the refinement diverged");
   StandardErrors(&problem, free_blocks, static_cast<int>(pts.size()), type, fit);

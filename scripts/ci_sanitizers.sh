@@ -3,8 +3,9 @@
 # clang build of the fuzz targets (MIMU_BUILD_FUZZERS, every library and test compiled with
 # -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer, plus
 # libFuzzer's coverage hooks, which cost the tests little), so CI compiles the libraries once
-# for both this suite and scripts/ci_fuzz.sh. RelWithDebInfo (-O2 -g): readable stacks at a
-# tolerable speed. Benchmarks and the Python module are off. Prints the build and test times.
+# for both this suite and scripts/ci_fuzz.sh. RelWithDebInfo (-O2; line tables only, see
+# CMakeLists.txt): readable stacks at a tolerable speed. Benchmarks and the Python module are
+# off. Prints the build and test times.
 #   scripts/ci_sanitizers.sh            (MIMU_JOBS=N: build jobs, default 2)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -77,7 +77,10 @@ SensorErrors DrawSensorErrors(const SensorParams& p, uint64_t seed) {
       d(r, c) = d(c, r) = p.magnetometer.soft_iron_offdiag_std * rng.Normal();
     }
   }
-  e.mag_distortion = d;
+  // One soft-iron normalisation for the toolkit: the correction A = D⁻¹ has trace 3, as the
+  // calibration fit and the smoother estimate it (calib/mag_ellipsoid.h; a log cannot fix the
+  // magnetometer's gain), so truth.json compares with their output without a rescale.
+  e.mag_distortion = d * (d.inverse().trace() / 3.0);
   e.q_mag_imu = QuatExp(rng.NormalVec3(p.magnetometer.rotation_std_deg * kDegToRad));
 
   if (p.gyroscope.bias_rad_s) e.gyr_bias = *p.gyroscope.bias_rad_s;

@@ -87,7 +87,8 @@ struct MagParams {
   /// Hard-iron offset, per-axis standard deviation, µT. Default 5 (≈ 10 % of the field: the
   /// order of offsets from a battery and electronics inside a small housing).
   double hard_iron_std_ut = 5.0;
-  /// Soft iron D = I + diag(N(0, scale_std)) + symmetric off-diagonal N(0, offdiag_std).
+  /// Soft iron D = I + diag(N(0, scale_std)) + symmetric off-diagonal N(0, offdiag_std),
+  /// then scaled so that the correction D⁻¹ has trace 3 (the toolkit's normalisation).
   double soft_iron_scale_std = 0.05;
   double soft_iron_offdiag_std = 0.02;
   /// Rotation of the magnetometer axes relative to the IMU axes, per-axis rotation-vector

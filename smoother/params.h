@@ -278,8 +278,9 @@ struct RestParams {
 };
 
 struct SolverParams {
-  /// Iteration cap of the last solve (default 30).
-  int max_iterations = 30;
+  /// Iteration cap of the last solve (default 100). A last solve stopped by the cap is an
+  /// error (no result), so the cap sits far above what logs need (docs/tuning.md).
+  int max_iterations = 100;
   /// Iteration cap of the solves before the last, which only feed the disturbance detector
   /// (default 30).
   int detection_iterations = 30;

@@ -393,6 +393,17 @@ SmootherResult MakeResult(Context* cp) {
   if (!summary.usable) {
     throw Error("smoother: Ceres found no usable solution: " + summary.brief_report);
   }
+  // Issue 17: a last solve stopped by its iteration cap is not a result (the solves before it
+  // are capped on purpose: they only feed the detector).
+  if (c.last.termination_type == ceres::NO_CONVERGENCE) {
+    throw Error("smoother: Ceres did not converge in " + std::to_string(c.p.solver.max_iterations) +
+                " iterations (raise solver.max_iterations with --params): " + summary.brief_report);
+  }
+  if (!result.trajectory.q_wxyz.allFinite() ||
+      (result.trajectory.has_bias() && !result.trajectory.gyr_bias.allFinite())) {
+    throw Error("smoother: the solution holds non-finite orientations or biases: " +
+                summary.brief_report);
+  }
   result.knot_t.resize(c.nk);
   for (int i = 0; i < c.nk; ++i) result.knot_t[i] = c.log->t[c.knots[i]];
   result.knot_covariance = std::move(c.knot_cov);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/io/csv.h"
+#include "core/signal.h"
 #include "tests/apps/run_mimu.h"
 #include "tests/test_util.h"
 
@@ -463,11 +464,18 @@ TEST_F(BadInputCliTest, MatFilesRefusedByConvert) {
 }
 
 TEST_F(BadInputCliTest, PlausibilityFindingsRefusedUnderStrict) {
+  // The evidence in the message: the median norm of the written log, to 3 digits.
+  const ImuLog gauss = io::ReadImuCsv(Path("imu_mag_gauss.csv"));
+  std::vector<double> norms(gauss.size());
+  for (int k = 0; k < gauss.size(); ++k) norms[k] = gauss.mag.row(k).norm();
+  std::ostringstream median;
+  median.precision(3);
+  median << Median(norms);
   const std::vector<std::pair<std::string, std::string>> defects = {
       {"imu_acc_g.csv",
        "the accelerometer's median norm is 1.01, gravity in g: the toolkit expects m/s²"},
-      {"imu_mag_gauss.csv",
-       "the magnetometer's median norm is 0.561, the earth's field in gauss (multiply by 100)"},
+      {"imu_mag_gauss.csv", "the magnetometer's median norm is " + median.str() +
+                                ", the earth's field in gauss (multiply by 100)"},
       {"imu_gap.csv", "1 timestamp gap(s) longer than"},
   };
   for (const auto& [file, expect] : defects) {

@@ -241,6 +241,30 @@ TEST_F(NoOutputOnFailureTest, AlignEvaluateDemo) {
   });
 }
 
+// Issue 17, solver failures: a Ceres solve stopped by its iteration cap is no result. With the
+// cap at one iteration (the solves need several from their starts) the smoother, the
+// magnetometer fit and the body/time alignment each stop with their error, naming the
+// parameter to raise, and write nothing.
+TEST_F(NoOutputOnFailureTest, SolverStoppedByItsCap) {
+  WriteText(InPath("smooth_cap.json"), "{\"solver\": {\"max_iterations\": 1}}\n");
+  WriteText(InPath("calibrate_cap.json"), "{\"magnetometer\": {\"max_iterations\": 1}}\n");
+  WriteText(InPath("align_cap.json"), "{\"body\": {\"max_iterations\": 1}}\n");
+  ExpectNothingLeft({
+      {"smooth, no convergence",
+       "smooth --input " + In("imu.csv") + " --params " + In("smooth_cap.json") + " --out " +
+           Out("s.csv") + " --summary " + Out("s.json"),
+       "did not converge in 1 iterations (raise solver.max_iterations"},
+      {"calibrate, no convergence",
+       "calibrate --input " + In("routine/imu.csv") + " --mag-fit symmetric --params " +
+           In("calibrate_cap.json") + " --out " + Out("cal.json"),
+       "did not converge in 1 iterations (magnetometer.max_iterations)"},
+      {"align, no convergence",
+       "align --imu " + In("imu.csv") + " --mocap " + In("mocap.csv") + " --calibration " +
+           In("truth.json") + " --params " + In("align_cap.json") + " --out " + Out("a.json"),
+       "did not converge in 1 iterations (raise body.max_iterations"},
+  });
+}
+
 // Re-runs give the same bytes and leave no temporary beside them; a run whose output exists
 // replaces it (the earlier file is not appended to or kept as a temporary).
 TEST_F(NoOutputOnFailureTest, RerunsAreIdempotent) {
