@@ -46,7 +46,14 @@ void Run(const CalibrateCliOptions& o) {
   opt.accelerometer = !o.no_acc;
   opt.gyro_scale = o.gyro_scale;
   const ImuLog raw = ReadImuChecked(o.input, o.strict);
-  const calib::CalibrationResult r = calib::CalibrateFromLog(raw, opt, params);
+  // A refusal is about the log: its file first.
+  const calib::CalibrationResult r = [&] {
+    try {
+      return calib::CalibrateFromLog(raw, opt, params);
+    } catch (const Error& e) {
+      throw Error(o.input + ": " + e.what());
+    }
+  }();
   io::WriteJsonFile(o.out, eval::CalibrationResultToJson(r, params, o.input));
   std::cout << o.input << ": " << raw.size() << " samples\n"
             << eval::CalibrationSummary(r) << "wrote " << o.out << "\n";

@@ -44,7 +44,8 @@ void Run(const SmoothOptions& o) {
       results.push_back(
           smoother::Smooth(SliceImuLog(log, segments[i].begin, segments[i].end), params));
     } catch (const Error& e) {
-      if (segments.size() == 1) throw;
+      // The log's file first: what went wrong belongs to that input.
+      if (segments.size() == 1) throw Error(o.input + ": " + e.what());
       throw Error(o.input + ": --gaps split: stretch " + std::to_string(i + 1) + " of " +
                   std::to_string(segments.size()) + ": " + e.what());
     }

@@ -253,11 +253,12 @@ TEST_F(NoOutputOnFailureTest, SolverStoppedByItsCap) {
       {"smooth, no convergence",
        "smooth --input " + In("imu.csv") + " --params " + In("smooth_cap.json") + " --out " +
            Out("s.csv") + " --summary " + Out("s.json"),
-       "did not converge in 1 iterations (raise solver.max_iterations"},
+       "imu.csv: smoother: Ceres did not converge in 1 iterations (raise solver.max_iterations"},
       {"calibrate, no convergence",
        "calibrate --input " + In("routine/imu.csv") + " --mag-fit symmetric --params " +
            In("calibrate_cap.json") + " --out " + Out("cal.json"),
-       "did not converge in 1 iterations (magnetometer.max_iterations)"},
+       "routine/imu.csv: magnetometer fit 'symmetric' refused: the refinement did not converge "
+       "in 1 iterations (magnetometer.max_iterations)"},
       {"align, no convergence",
        "align --imu " + In("imu.csv") + " --mocap " + In("mocap.csv") + " --calibration " +
            In("truth.json") + " --params " + In("align_cap.json") + " --out " + Out("a.json"),
