@@ -249,8 +249,12 @@ TEST(SmootherStagesTest, SolveAndDetectFlagAFieldChangeAndKeepTheRest) {
   internal::DetectDisturbances(0, &c);
   for (int i = 0; i < c.ni; ++i) {
     const double t = c.knot_t[i];
-    if (t >= 12.1 && t < 15.9) EXPECT_TRUE(c.mag_bad[i]) << t;
-    if (t < 10.0 || t > 18.0) EXPECT_FALSE(c.mag_bad[i]) << t;
+    if (t >= 12.1 && t < 15.9) {
+      EXPECT_TRUE(c.mag_bad[i]) << t;
+    }
+    if (t < 10.0 || t > 18.0) {
+      EXPECT_FALSE(c.mag_bad[i]) << t;
+    }
   }
 }
 
