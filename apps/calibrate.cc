@@ -22,6 +22,7 @@ struct CalibrateCliOptions {
   std::string out;
   std::string params;
   std::string mag_fit = "auto";
+  std::string hard_iron_segments = "auto";
   bool no_gyro = false;
   bool no_mag = false;
   bool no_acc = false;
@@ -40,6 +41,9 @@ void Run(const CalibrateCliOptions& o) {
   calib::CalibrateOptions opt;
   for (const auto& c : calib::MagFitTypeChoices()) {
     if (o.mag_fit == c.first) opt.mag_fit = c.second;
+  }
+  for (const auto& c : calib::HardIronSegmentsModeChoices()) {
+    if (o.hard_iron_segments == c.first) opt.hard_iron_segments = c.second;
   }
   opt.gyroscope = !o.no_gyro;
   opt.magnetometer = !o.no_mag;
@@ -65,6 +69,13 @@ void Register(CLI::App& app) {
   cmd->add_option("--mag-fit", o->mag_fit,
                   "magnetometer fit type (auto: the richest the data determine)")
       ->check(CLI::IsMember(names))
+      ->default_val("auto");
+  std::vector<std::string> seg_names;
+  for (const auto& c : calib::HardIronSegmentsModeChoices()) seg_names.push_back(c.first);
+  cmd->add_option("--hard-iron-segments", o->hard_iron_segments,
+                  "a hard iron per time segment where the log shows it changing (a magnet "
+                  "attached for a while): auto (only on evidence) or off")
+      ->check(CLI::IsMember(seg_names))
       ->default_val("auto");
   cmd->add_flag("--no-gyro", o->no_gyro, "do not estimate the gyroscope bias");
   cmd->add_flag("--no-mag", o->no_mag, "do not calibrate the magnetometer");

@@ -7,6 +7,7 @@ add_library(mimu_calib
   calibrate.cc
   gyro_bias.cc
   gyro_scale.cc
+  hard_iron_segments.cc
   mag_ellipsoid.cc
   mag_sphere.cc
   marker_cluster.cc

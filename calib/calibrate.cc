@@ -35,7 +35,29 @@ CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& op
     ImuLog log = raw;
     log.acc = (raw.acc.rowwise() - out.calibration.acc_bias.transpose()) *
               out.calibration.acc_scale.transpose();
-    out.mag = FitMagnetometer(log, options.mag_fit, params.magnetometer);
+    const bool segments = options.hard_iron_segments == HardIronSegmentsMode::kAuto;
+    if (!segments) {
+      out.mag = FitMagnetometer(log, options.mag_fit, params.magnetometer);
+    } else {
+      // The single fit first; when it is refused the segmentation may still determine the
+      // magnetometer (a magnet attached for part of the log), else its refusal stands.
+      std::string refusal;
+      try {
+        out.mag = FitMagnetometer(log, options.mag_fit, params.magnetometer);
+      } catch (const Error& e) {
+        refusal = e.what();
+      }
+      out.segments = FitHardIronSegments(
+          log, out.calibration.gyr_bias, out.calibration.gyr_scale, out.mag ? &*out.mag : nullptr,
+          options.mag_fit, params.magnetometer, params.hard_iron_segments);
+      if (!out.segments->used && !out.mag) throw Error(refusal);
+      if (out.segments->used) {
+        out.mag = out.segments->shared;
+        for (const HardIronSegmentFit& s : out.segments->segments) {
+          out.calibration.mag_hard_iron_segments.push_back({s.t_start_s, s.t_end_s, s.hard_iron});
+        }
+      }
+    }
     Calibration& c = out.calibration;
     c.mag_hard_iron = out.mag->hard_iron;
     c.mag_soft_iron = out.mag->soft_iron;

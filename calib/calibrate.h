@@ -13,6 +13,7 @@
 #include "calib/acc_static.h"
 #include "calib/gyro_bias.h"
 #include "calib/gyro_scale.h"
+#include "calib/hard_iron_segments.h"
 #include "calib/mag_ellipsoid.h"
 #include "core/params.h"
 #include "core/signal.h"
@@ -26,6 +27,7 @@ struct CalibrateParams {
   MagFitParams magnetometer;
   GyroScaleParams gyroscope_scale;
   AccStaticParams accelerometer;
+  HardIronSegmentParams hard_iron_segments;
 
   template <class V>
   void Visit(V& v) {
@@ -33,6 +35,7 @@ struct CalibrateParams {
     v.Section("magnetometer", &magnetometer);
     v.Section("gyroscope_scale", &gyroscope_scale);
     v.Section("accelerometer", &accelerometer);
+    v.Section("hard_iron_segments", &hard_iron_segments);
   }
 };
 
@@ -46,6 +49,10 @@ struct CalibrateOptions {
   /// limited by the accelerometer's misalignment against the gyro and barely beats the
   /// identity (docs/tuning.md, Calibration).
   bool gyro_scale = false;
+  /// --hard-iron-segments. auto by default: it adds segments only on evidence (change points
+  /// beyond their standard errors and a norm spread the segments lower), and leaves the
+  /// undisturbed BROAD trials and the simulated routine as they were (docs/tuning.md).
+  HardIronSegmentsMode hard_iron_segments = HardIronSegmentsMode::kAuto;
 };
 
 struct CalibrationResult {
@@ -54,6 +61,9 @@ struct CalibrationResult {
   std::optional<GyroBiasEstimate> gyro;    ///< when the gyro bias was estimated
   std::optional<AccStaticFit> acc;         ///< when tried (acc->ok: applied)
   std::optional<GyroScaleFit> gyro_scale;  ///< when tried (gyro_scale->ok: applied)
+  /// When tried (segments auto and the magnetometer fitted). segments->used: the calibration
+  /// holds the segments, and `mag` is the shared (best-determined) segment's fit.
+  std::optional<HardIronSegmentation> segments;
 };
 
 /// Throws mimu::Error (the refusal of the part that failed, see FitMagnetometer and

@@ -2,7 +2,9 @@
 
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <sstream>
 
 #include "core/error.h"
@@ -102,6 +104,38 @@ void Trajectory::Validate(const std::string& source) const {
   }
 }
 
+Vec3 Calibration::MagHardIronAt(double t) const {
+  // Segments are sorted and disjoint (ValidateHardIronSegments): the last starting at or before
+  // t is the only one that can contain it.
+  const auto it = std::upper_bound(
+      mag_hard_iron_segments.begin(), mag_hard_iron_segments.end(), t,
+      [](double time, const MagHardIronSegment& s) { return time < s.t_start_s; });
+  if (it == mag_hard_iron_segments.begin()) return mag_hard_iron;
+  const MagHardIronSegment& s = *std::prev(it);
+  return t <= s.t_end_s ? s.hard_iron : mag_hard_iron;
+}
+
+void Calibration::ValidateHardIronSegments(const std::string& source) const {
+  for (size_t i = 0; i < mag_hard_iron_segments.size(); ++i) {
+    const MagHardIronSegment& s = mag_hard_iron_segments[i];
+    std::ostringstream os;
+    os << source << ": segment " << i << ": ";
+    if (!std::isfinite(s.t_start_s) || !std::isfinite(s.t_end_s) || !s.hard_iron.allFinite()) {
+      os << "non-finite t_start_s, t_end_s or hard_iron";
+      throw Error(os.str());
+    }
+    if (s.t_end_s < s.t_start_s) {
+      os << "t_end_s " << s.t_end_s << " is before t_start_s " << s.t_start_s;
+      throw Error(os.str());
+    }
+    if (i > 0 && !(s.t_start_s > mag_hard_iron_segments[i - 1].t_end_s)) {
+      os << "t_start_s " << s.t_start_s << " is not after the previous segment's t_end_s "
+         << mag_hard_iron_segments[i - 1].t_end_s << " (segments must be sorted and not overlap)";
+      throw Error(os.str());
+    }
+  }
+}
+
 ImuLog Calibration::Apply(const ImuLog& raw) const {
   ImuLog out = raw;
   out.gyr = (raw.gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
@@ -109,6 +143,13 @@ ImuLog Calibration::Apply(const ImuLog& raw) const {
   if (raw.has_mag()) {
     const Mat3 M = QuatToMatrix(q_imu_mag) * mag_soft_iron;
     out.mag = (raw.mag.rowwise() - mag_hard_iron.transpose()) * M.transpose();
+    if (!mag_hard_iron_segments.empty()) {
+      ValidateHardIronSegments("calibration");
+      for (int i = 0; i < raw.mag.rows(); ++i) {
+        const Vec3 b = MagHardIronAt(raw.t[i]);
+        out.mag.row(i) = (M * (raw.mag.row(i).transpose() - b)).transpose();
+      }
+    }
   }
   return out;
 }
@@ -119,7 +160,14 @@ ImuLog Calibration::Invert(const ImuLog& cal) const {
   out.acc = (cal.acc * acc_scale.inverse().transpose()).rowwise() + acc_bias.transpose();
   if (cal.has_mag()) {
     const Mat3 M = QuatToMatrix(q_imu_mag) * mag_soft_iron;
-    out.mag = (cal.mag * M.inverse().transpose()).rowwise() + mag_hard_iron.transpose();
+    const Mat3 M_inv = M.inverse();
+    out.mag = (cal.mag * M_inv.transpose()).rowwise() + mag_hard_iron.transpose();
+    if (!mag_hard_iron_segments.empty()) {
+      ValidateHardIronSegments("calibration");
+      for (int i = 0; i < cal.mag.rows(); ++i) {
+        out.mag.row(i) = (M_inv * cal.mag.row(i).transpose() + MagHardIronAt(cal.t[i])).transpose();
+      }
+    }
   }
   return out;
 }

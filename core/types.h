@@ -84,6 +84,15 @@ struct MocapLog {
   int num_markers() const { return static_cast<int>(markers.cols() / 3); }
 };
 
+/// A stretch of a log with its own magnetometer hard iron: a magnet or a ferromagnetic part fixed
+/// to the IMU for a while is a new hard iron for that while (calib/hard_iron_segments.h). Times
+/// on the log's clock (s), both ends inclusive; hard_iron in the magnetometer's unit and frame.
+struct MagHardIronSegment {
+  double t_start_s = 0.0;
+  double t_end_s = 0.0;
+  Vec3 hard_iron = Vec3::Zero();
+};
+
 /// Sensor calibration: the correction from raw readings to calibrated sensor-frame values.
 ///   gyr_cal = gyr_scale · (gyr_raw − gyr_bias)
 ///   acc_cal = acc_scale · (acc_raw − acc_bias)
@@ -100,7 +109,16 @@ struct Calibration {
   Quat q_imu_mag = Quat::Identity();
   double field_magnitude = 0.0;
   double dip_deg = 0.0;
+  /// Optional hard iron per time segment, sorted and non-overlapping: a sample whose time lies
+  /// in a segment uses that segment's hard_iron, every other sample mag_hard_iron. Empty (the
+  /// default): one hard iron for the whole log.
+  std::vector<MagHardIronSegment> mag_hard_iron_segments;
 
+  /// The hard iron at time t (s): the segment containing t, else mag_hard_iron.
+  Vec3 MagHardIronAt(double t) const;
+  /// Throws mimu::Error (prefixed by `source`) when a segment has a non-finite value or
+  /// t_end_s < t_start_s, or the segments are unsorted or overlap.
+  void ValidateHardIronSegments(const std::string& source) const;
   /// Returns the calibrated copy of a raw log.
   ImuLog Apply(const ImuLog& raw) const;
   /// The inverse mapping: raw readings from calibrated ones (used by the simulator and tests).

@@ -11,7 +11,10 @@ io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
                                  const calib::CalibrateParams& params, const std::string& input) {
   const io::Json all = io::ToJson(r.calibration);
   io::Json j;
-  j["version"] = kCalibrationJsonVersion;
+  // Version 2 only with segments (core/io/json_io.h), so other files stay readable as before.
+  j["version"] = r.calibration.mag_hard_iron_segments.empty()
+                     ? kCalibrationJsonVersion
+                     : io::kCalibrationFormatVersionWithSegments;
   io::Json diag;
   diag["input"] = input;
   if (r.gyro) {
@@ -78,6 +81,36 @@ io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
                             {"warnings", m.warnings},
                             {"ceres_brief_report", m.ceres_brief_report}};
   }
+  if (r.segments) {
+    const calib::HardIronSegmentation& h = *r.segments;
+    io::Json segs = io::Json::array();
+    for (const calib::HardIronSegmentFit& f : h.segments) {
+      segs.push_back({{"t_start_s", f.t_start_s},
+                      {"t_end_s", f.t_end_s},
+                      {"hard_iron", io::ToJson(f.hard_iron)},
+                      {"hard_iron_std", io::ToJson(f.hard_iron_std)},
+                      {"method", f.method},
+                      {"norm_fit_refusal", f.norm_fit_refusal},
+                      {"coverage", f.coverage},
+                      {"norm_spread_before", f.norm_spread_before},
+                      {"norm_spread_after", f.norm_spread_after}});
+    }
+    io::Json transients = io::Json::array();
+    for (const auto& t : h.transients) {
+      transients.push_back({{"t_start_s", t.first}, {"t_end_s", t.second}});
+    }
+    diag["hard_iron_segments"] = {{"used", h.used},
+                                  {"why", h.why},
+                                  {"windows", h.windows},
+                                  {"noise_scale", h.noise_scale},
+                                  {"chi2_threshold", h.threshold},
+                                  {"change_times_s", h.change_times_s},
+                                  {"segments", segs},
+                                  {"transients", transients},
+                                  {"shared_segment", h.shared_segment},
+                                  {"norm_spread_single", h.norm_spread_single},
+                                  {"norm_spread_segmented", h.norm_spread_segmented}};
+  }
   diag["params"] = io::WriteParams(params);
   j["diagnostics"] = diag;
   return j;
@@ -128,6 +161,25 @@ std::string CalibrationSummary(const calib::CalibrationResult& r) {
       os << AngleBetween(m.q_imu_mag, Quat::Identity()) * kRadToDeg << " deg";
     os << "\n";
     for (const auto& w : m.warnings) os << "  warning: " << w << "\n";
+  }
+  if (r.segments) {
+    const calib::HardIronSegmentation& h = *r.segments;
+    os.precision(2);
+    if (!h.used) {
+      os << "hard-iron segments: none (" << h.why << ")\n";
+    } else {
+      os << "hard-iron segments: " << h.segments.size() << " (" << h.why
+         << "; soft iron from segment " << h.shared_segment << ")\n";
+      for (size_t k = 0; k < h.segments.size(); ++k) {
+        const calib::HardIronSegmentFit& f = h.segments[k];
+        os << "  " << k << ": t " << f.t_start_s << " - " << f.t_end_s << " s, hard iron "
+           << f.hard_iron.transpose() << " (" << f.method << "), norm spread "
+           << 100 * f.norm_spread_before << " % -> " << 100 * f.norm_spread_after << " %\n";
+      }
+      for (const auto& t : h.transients) {
+        os << "  transient: t " << t.first << " - " << t.second << " s (top-level hard iron)\n";
+      }
+    }
   }
   return os.str();
 }

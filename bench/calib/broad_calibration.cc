@@ -2,13 +2,20 @@
 // the magnetometer from the trial itself (calib/mag_ellipsoid.h, --mag-fit auto unless given)
 // and print the norm relative spread (std/mean of |m|) before and after, the fit type chosen,
 // the direction coverage and the fraction of readings the robust loss down-weighted; a refusal
-// is printed in place of the figures.
+// is printed in place of the figures. Then the hard-iron segments (calib/hard_iron_segments.h,
+// as `mimu calibrate --hard-iron-segments auto`, gyro bias from the static intervals or zero):
+// their number (0: one hard iron, and why) and the norm spread over all finite readings of the
+// calibration applied with its segments (the transients with the top-level hard iron).
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
+#include <optional>
 #include <iostream>
 #include <string>
 
+#include "calib/gyro_bias.h"
+#include "calib/hard_iron_segments.h"
 #include "calib/mag_ellipsoid.h"
 #include "core/error.h"
 #include "core/io/broad_mat.h"
@@ -52,17 +59,73 @@ int main(int argc, char** argv) {
     std::cout << "skipped: no BROAD directory " << dir << "\n";
     return 0;
   }
-  std::printf("%-44s %-9s %8s %8s %8s %7s %8s\n", "trial", "fit", "before%", "after%", "coverage",
-              "down%", "dip_deg");
+  std::printf("%-44s %-9s %8s %8s %8s %7s %8s | %4s %8s  %s\n", "trial", "fit", "before%",
+              "after%", "coverage", "down%", "dip_deg", "segs", "seg_all%", "segments / why");
   for (const std::string& path : mimu::eval::ListBroadTrials(dir)) {
     const mimu::io::BroadTrial trial = mimu::io::ReadBroadMat(path);
+    std::optional<mimu::calib::MagFit> single;
+    std::string line;
+    char buf[512];
     try {
-      const mimu::calib::MagFit f = mimu::calib::FitMagnetometer(trial.imu, type, params);
-      std::printf("%-44s %-9s %8.3f %8.3f %8.3f %7.2f %8.2f\n", trial.name.c_str(),
-                  mimu::calib::MagFitTypeName(f.type), 100 * f.norm_spread_before,
-                  100 * f.norm_spread_after, f.coverage, 100 * f.downweighted_fraction, f.dip_deg);
+      single = mimu::calib::FitMagnetometer(trial.imu, type, params);
+      const mimu::calib::MagFit& f = *single;
+      std::snprintf(buf, sizeof(buf), "%-44s %-9s %8.3f %8.3f %8.3f %7.2f %8.2f",
+                    trial.name.c_str(), mimu::calib::MagFitTypeName(f.type),
+                    100 * f.norm_spread_before, 100 * f.norm_spread_after, f.coverage,
+                    100 * f.downweighted_fraction, f.dip_deg);
+      line = buf;
     } catch (const mimu::Error& e) {
-      std::printf("%-44s refused: %s\n", trial.name.c_str(), e.what());
+      line = trial.name + std::string(44 - std::min<size_t>(44, trial.name.size()), ' ') +
+             " refused: " + e.what() + "\n" + std::string(88, ' ');
+    }
+    mimu::Vec3 bias = mimu::Vec3::Zero();
+    try {
+      bias = mimu::calib::EstimateGyroBias(trial.imu).bias;
+    } catch (const mimu::Error&) {
+      // No static interval: the raw gyro (the detection's lag keeps a bias's effect small).
+    }
+    try {
+      const mimu::calib::HardIronSegmentation h = mimu::calib::FitHardIronSegments(
+          trial.imu, bias, mimu::Mat3::Identity(), single ? &*single : nullptr, type, params);
+      mimu::Calibration c;
+      const mimu::calib::MagFit* m = h.used ? &h.shared : (single ? &*single : nullptr);
+      double spread = std::nan("");
+      if (m != nullptr) {
+        c.mag_hard_iron = m->hard_iron;
+        c.mag_soft_iron = m->soft_iron;
+        c.q_imu_mag = m->q_imu_mag;
+        if (h.used) {
+          for (const auto& s : h.segments)
+            c.mag_hard_iron_segments.push_back({s.t_start_s, s.t_end_s, s.hard_iron});
+        }
+        const mimu::ImuLog cal = c.Apply(trial.imu);
+        double sum = 0.0, sum2 = 0.0;
+        int n = 0;
+        for (int i = 0; i < cal.size(); ++i) {
+          if (!cal.mag.row(i).allFinite()) continue;
+          const double v = cal.mag.row(i).norm();
+          sum += v;
+          sum2 += v * v;
+          ++n;
+        }
+        const double mean = sum / n;
+        spread = std::sqrt(std::max(0.0, sum2 / n - mean * mean) * n / (n - 1)) / mean;
+      }
+      std::string what;
+      if (h.used) {
+        for (const auto& s : h.segments) {
+          std::snprintf(buf, sizeof(buf), "[%.1f-%.1f s %s %.2f->%.2f%%] ", s.t_start_s,
+                        s.t_end_s, s.method.c_str(), 100 * s.norm_spread_before,
+                        100 * s.norm_spread_after);
+          what += buf;
+        }
+      } else {
+        what = h.why;
+      }
+      std::printf("%s | %4zu %8.3f  %s\n", line.c_str(), h.used ? h.segments.size() : 0,
+                  100 * spread, what.c_str());
+    } catch (const mimu::Error& e) {
+      std::printf("%s | refused: %s\n", line.c_str(), e.what());
     }
   }
   return 0;

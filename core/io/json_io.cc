@@ -125,15 +125,24 @@ Json ToJson(const Calibration& c) {
                        {"rotation_to_imu_wxyz", QuatToJson(c.q_imu_mag)},
                        {"field_magnitude", c.field_magnitude},
                        {"dip_deg", c.dip_deg}};
+  if (!c.mag_hard_iron_segments.empty()) {
+    Json segs = Json::array();
+    for (const MagHardIronSegment& s : c.mag_hard_iron_segments) {
+      segs.push_back({{"t_start_s", s.t_start_s},
+                      {"t_end_s", s.t_end_s},
+                      {"hard_iron", ToJson(s.hard_iron)}});
+    }
+    j["magnetometer"]["hard_iron_segments"] = segs;
+  }
   return j;
 }
 
 namespace {
 
 /// Reads the optional "version" of a calibration or alignment file: a format newer than this
-/// reader knows (1) is an error rather than a silent misreading.
-void CheckFormatVersion(const Json& j, const std::string& source) {
-  constexpr int kKnownVersion = 1;
+/// reader knows (kKnownVersion: calibration 2, alignment 1) is an error rather than a silent
+/// misreading.
+void CheckFormatVersion(const Json& j, const std::string& source, int kKnownVersion) {
   if (!j.is_object() || !j.contains("version")) return;
   const Json& v = j["version"];
   if (!v.is_number_integer() || v.get<long long>() < 1) {
@@ -158,10 +167,34 @@ void CheckInvertible(const Mat3& m, const std::string& source, const char* key) 
   }
 }
 
+/// magnetometer.hard_iron_segments: an array of {"t_start_s", "t_end_s", "hard_iron"}, all
+/// three required, finite, sorted by time and not overlapping (core/types.h MagHardIronSegment).
+void ReadHardIronSegments(const Json& m, const std::string& source, Calibration* c) {
+  const auto it = m.find("hard_iron_segments");
+  if (it == m.end()) return;
+  constexpr const char* kKey = "hard_iron_segments";
+  if (!it->is_array()) KeyError(source, kKey, "expected an array of segments, got " + it->dump());
+  for (size_t i = 0; i < it->size(); ++i) {
+    const Json& e = (*it)[i];
+    const std::string key = std::string(kKey) + "[" + std::to_string(i) + "]";
+    if (!e.is_object()) KeyError(source, key.c_str(), "expected an object, got " + e.dump());
+    for (const char* k : {"t_start_s", "t_end_s", "hard_iron"}) {
+      if (!e.contains(k)) KeyError(source, key.c_str(), std::string("missing '") + k + "'");
+    }
+    const std::string src = source + ": " + key;
+    MagHardIronSegment seg;
+    JsonGet(e, "t_start_s", &seg.t_start_s, src);
+    JsonGet(e, "t_end_s", &seg.t_end_s, src);
+    JsonGet(e, "hard_iron", &seg.hard_iron, src);
+    c->mag_hard_iron_segments.push_back(seg);
+  }
+  c->ValidateHardIronSegments(source + ": key '" + kKey + "'");
+}
+
 }  // namespace
 
 Calibration CalibrationFromJson(const Json& j, const std::string& source) {
-  CheckFormatVersion(j, source);
+  CheckFormatVersion(j, source, kCalibrationFormatVersionWithSegments);
   Calibration c;
   // Other keys may sit beside the sections (truth.json of the simulator carries noise figures
   // and the alignment), but a calibration that would change nothing is a mistake: no section
@@ -186,7 +219,8 @@ Calibration CalibrationFromJson(const Json& j, const std::string& source) {
   require_known(g, "gyroscope", {"bias_rad_s", "scale"});
   require_known(a, "accelerometer", {"bias", "scale"});
   require_known(m, "magnetometer",
-                {"hard_iron", "soft_iron", "rotation_to_imu_wxyz", "field_magnitude", "dip_deg"});
+                {"hard_iron", "soft_iron", "rotation_to_imu_wxyz", "field_magnitude", "dip_deg",
+                 "hard_iron_segments"});
   if (g) {
     const std::string s = source + ": gyroscope";
     JsonGet(*g, "bias_rad_s", &c.gyr_bias, s);
@@ -207,6 +241,7 @@ Calibration CalibrationFromJson(const Json& j, const std::string& source) {
     JsonGetQuat(*m, "rotation_to_imu_wxyz", &c.q_imu_mag, s);
     JsonGet(*m, "field_magnitude", &c.field_magnitude, s);
     JsonGet(*m, "dip_deg", &c.dip_deg, s);
+    ReadHardIronSegments(*m, s, &c);
   }
   return c;
 }
@@ -221,7 +256,7 @@ Json ToJson(const Alignment& a) {
 }
 
 Alignment AlignmentFromJson(const Json& j, const std::string& source) {
-  CheckFormatVersion(j, source);
+  CheckFormatVersion(j, source, /*kKnownVersion=*/1);
   Alignment a;
   // Nested under "alignment" (truth.json, older files) or at the top level (mimu align).
   const Json* s = Section(j, "alignment", source);

@@ -5,8 +5,10 @@
 //   {"gyroscope": {"bias_rad_s": [3], "scale": [[3]x3]},
 //    "accelerometer": {"bias": [3], "scale": [[3]x3]},
 //    "magnetometer": {"hard_iron": [3], "soft_iron": [[3]x3], "rotation_to_imu_wxyz": [4],
-//                     "field_magnitude": x, "dip_deg": x}}
-//   Missing sections/keys keep the identity/zero defaults.
+//                     "field_magnitude": x, "dip_deg": x,
+//                     "hard_iron_segments": [{"t_start_s": x, "t_end_s": x, "hard_iron": [3]}]}}
+//   Missing sections/keys keep the identity/zero defaults. hard_iron_segments is optional
+//   (format version 2; a file without it is version 1 and reads as before).
 // Alignment JSON: the four keys at the top level (alignment.json of mimu align, which adds its
 // diagnostics beside them) or nested as {"alignment": {...}} (truth.json, ToJson):
 //   {"q_imu_marker_wxyz": [4], "q_earth_mocap_wxyz": [4], "time_offset_s": x,
@@ -22,6 +24,10 @@
 namespace mimu::io {
 
 using Json = nlohmann::json;
+
+/// The calibration JSON's format version: 1 without hard-iron segments, 2 with them. Writers
+/// put 2 only when a file has segments, so a file without them stays readable by older readers.
+inline constexpr int kCalibrationFormatVersionWithSegments = 2;
 
 Json ToJson(const Calibration& c);
 /// Throws mimu::Error naming `source` and the key on a wrong type or size, when none of the

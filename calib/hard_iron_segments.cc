@@ -1,0 +1,539 @@
+#include "calib/hard_iron_segments.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/conventions.h"
+#include "core/error.h"
+#include "core/imu_checks.h"
+#include "core/signal.h"
+
+namespace mimu::calib {
+namespace {
+
+/// Fewest gyro-aided differences of one estimate (3 unknowns, and a trimming pass).
+constexpr int kMinDifferences = 10;
+/// Differences whose residual exceeds this many times the rms are left out in a second pass
+/// (spikes, a moment of disturbance); 3: beyond Gaussian noise.
+constexpr double kTrimSigmas = 3.0;
+/// Median of the χ² distribution with 3 degrees of freedom (the scale of the consecutive
+/// differences' statistics under the windows' own standard errors).
+constexpr double kChi2Median3 = 2.365974;
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+
+/// Cumulative orientation R_k (IMU frame at sample k to the frame of sample 0) from the gyro,
+/// in the toolkit's sequence convention (core/conventions.h IntegrateGyroStep).
+std::vector<Mat3> IntegrateRotations(const VecX& t, const MatX3& gyr) {
+  std::vector<Mat3> R(static_cast<size_t>(t.size()));
+  Quat q = Quat::Identity();
+  for (int k = 0; k < t.size(); ++k) {
+    if (k > 0) {
+      const Vec3 w = gyr.row(k).transpose();
+      if (w.allFinite()) q = IntegrateGyroStep(q, w, t[k] - t[k - 1]);
+    }
+    R[static_cast<size_t>(k)] = QuatToMatrix(q);
+  }
+  return R;
+}
+
+/// The least squares of u_{k+L} − ΔR_kᵀ u_k = (I − ΔR_kᵀ) c over k in [first, last − lag], with
+/// one trimming pass (kTrimSigmas).
+GyroAidedHardIron SolveGyroAided(const std::vector<Mat3>& R, const MatX3& u, int first, int last,
+                                 int lag) {
+  GyroAidedHardIron out;
+  struct Diff {
+    Mat3 G;
+    Vec3 y;
+  };
+  std::vector<Diff> d;
+  for (int k = first; k + lag <= last; ++k) {
+    const Vec3 a = u.row(k).transpose(), b = u.row(k + lag).transpose();
+    if (!a.allFinite() || !b.allFinite()) continue;
+    const Mat3 dRt = (R[static_cast<size_t>(k)].transpose() * R[static_cast<size_t>(k + lag)])
+                         .transpose();
+    d.push_back({Mat3::Identity() - dRt, b - dRt * a});
+  }
+  double limit = std::numeric_limits<double>::infinity();
+  for (int pass = 0; pass < 2; ++pass) {
+    Mat3 H = Mat3::Zero();
+    Vec3 g = Vec3::Zero();
+    int n = 0;
+    for (const Diff& e : d) {
+      if (pass > 0 && (e.y - e.G * out.c).norm() > limit) continue;
+      H += e.G.transpose() * e.G;
+      g += e.G.transpose() * e.y;
+      ++n;
+    }
+    if (n < kMinDifferences) return GyroAidedHardIron{};
+    const Eigen::SelfAdjointEigenSolver<Mat3> es(H);
+    const Vec3 ev = es.eigenvalues();  // ascending
+    if (!(ev[2] > 0.0) || !(ev[0] > 1e-12 * ev[2])) return GyroAidedHardIron{};
+    out.c = es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose() * g;
+    double ss = 0.0;
+    for (const Diff& e : d) {
+      const double r = (e.y - e.G * out.c).norm();
+      if (pass > 0 && r > limit) continue;
+      ss += r * r;
+    }
+    // Each difference holds two readings' noise: var(y) = 2σ² per component, taken as is (the
+    // noise scale of FitHardIronSegments absorbs the neighbouring differences' correlation).
+    const double var = ss / std::max(1, 3 * n - 3);
+    out.rms_residual = std::sqrt(var);
+    out.information = H / std::max(var, 1e-300);
+    out.conditioning = ev[0] / ev[2];
+    out.differences = n;
+    limit = kTrimSigmas * std::sqrt(3.0 * var);
+  }
+  out.ok = true;
+  return out;
+}
+
+/// A window's (or a pooled run's) estimate in information form.
+struct WindowEstimate {
+  int first = 0, last = 0;  ///< sample range, inclusive
+  Mat3 info = Mat3::Zero();
+  Vec3 info_c = Vec3::Zero();  ///< info · c
+  Vec3 c = Vec3::Zero();
+  double conditioning = 0.0;
+};
+
+/// Pooled estimate of windows [i, j): Σ I and its mean; false when Σ I is singular.
+bool Pool(const std::vector<WindowEstimate>& w, int i, int j, Mat3* info, Vec3* c) {
+  Mat3 I = Mat3::Zero();
+  Vec3 Ic = Vec3::Zero();
+  for (int k = i; k < j; ++k) {
+    I += w[static_cast<size_t>(k)].info;
+    Ic += w[static_cast<size_t>(k)].info_c;
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(I);
+  const Vec3 ev = es.eigenvalues();
+  if (!(ev[2] > 0.0) || !(ev[0] > 1e-12 * ev[2])) return false;
+  *info = I;
+  *c = es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose() * Ic;
+  return true;
+}
+
+/// χ² of the difference of two estimates given their information matrices.
+double DifferenceChi2(const Mat3& Ia, const Vec3& ca, const Mat3& Ib, const Vec3& cb) {
+  const Mat3 cov = Ia.inverse() + Ib.inverse();
+  const Vec3 d = ca - cb;
+  return d.dot(cov.ldlt().solve(d));
+}
+
+/// Binary segmentation of windows [i, j): the split with the largest χ² among those whose step
+/// is at least min_step, kept when above threshold; recursion on both sides.
+void BinarySegmentation(const std::vector<WindowEstimate>& w, int i, int j, double threshold,
+                        double min_step, std::vector<int>* splits) {
+  if (j - i < 2) return;
+  double best = -1.0;
+  int best_k = -1;
+  for (int k = i + 1; k < j; ++k) {
+    Mat3 Il, Ir;
+    Vec3 cl, cr;
+    if (!Pool(w, i, k, &Il, &cl) || !Pool(w, k, j, &Ir, &cr)) continue;
+    if ((cl - cr).norm() < min_step) continue;
+    const double chi2 = DifferenceChi2(Il, cl, Ir, cr);
+    if (chi2 > best) {
+      best = chi2;
+      best_k = k;
+    }
+  }
+  if (best_k < 0 || !(best > threshold)) return;
+  BinarySegmentation(w, i, best_k, threshold, min_step, splits);
+  splits->push_back(best_k);
+  BinarySegmentation(w, best_k, j, threshold, min_step, splits);
+}
+
+/// Relative norm residual of a calibrated-frame reading u with offset c and field F.
+double NormResidual(const MatX3& u, int i, const Vec3& c, double F) {
+  return ((u.row(i).transpose() - c).norm() - F) / F;
+}
+
+/// std/mean of the norms.
+double RelativeSpread(const std::vector<double>& x) {
+  if (x.size() < 2) return 0.0;
+  double s = 0.0, s2 = 0.0;
+  for (double v : x) s += v;
+  const double mean = s / static_cast<double>(x.size());
+  for (double v : x) s2 += (v - mean) * (v - mean);
+  return std::sqrt(s2 / static_cast<double>(x.size() - 1)) / mean;
+}
+
+int TypeRank(MagFitType t) {
+  switch (t) {
+    case MagFitType::kFull:
+      return 4;
+    case MagFitType::kSymmetric:
+      return 3;
+    case MagFitType::kDiagonal:
+      return 2;
+    default:
+      return 1;
+  }
+}
+
+/// A stretch of samples with one hard iron, before fitting.
+struct Stretch {
+  int first = 0, last = 0;
+  Vec3 c = Vec3::Zero();  ///< pooled gyro-aided offset
+  double F = 0.0;         ///< median |u − c|
+};
+
+}  // namespace
+
+io::Choices<HardIronSegmentsMode> HardIronSegmentsModeChoices() {
+  return {{"off", HardIronSegmentsMode::kOff}, {"auto", HardIronSegmentsMode::kAuto}};
+}
+
+const char* HardIronSegmentsModeName(HardIronSegmentsMode mode) {
+  for (const auto& c : HardIronSegmentsModeChoices()) {
+    if (c.second == mode) return c.first;
+  }
+  return "?";
+}
+
+double ChiSquare3Survival(double x) {
+  if (!(x > 0.0)) return 1.0;
+  return std::erfc(std::sqrt(x / 2.0)) + std::sqrt(2.0 * x / kPi) * std::exp(-x / 2.0);
+}
+
+double ChiSquare3Quantile(double survival) {
+  double lo = 0.0, hi = 1.0;
+  while (ChiSquare3Survival(hi) > survival && hi < 1e6) hi *= 2.0;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (ChiSquare3Survival(mid) > survival ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+GyroAidedHardIron EstimateGyroAidedHardIron(const VecX& t, const MatX3& gyr, const MatX3& u,
+                                            int first, int last, int lag) {
+  if (first < 0 || last >= t.size() || lag < 1 || gyr.rows() != t.size() ||
+      u.rows() != t.size()) {
+    throw Error("gyro-aided hard iron: sample range or sizes out of bounds");
+  }
+  VecX ts = t.segment(first, last - first + 1);
+  const std::vector<Mat3> R = IntegrateRotations(ts, gyr.middleRows(first, last - first + 1));
+  std::vector<Mat3> Rfull(static_cast<size_t>(t.size()), Mat3::Identity());
+  for (int k = first; k <= last; ++k) Rfull[static_cast<size_t>(k)] = R[static_cast<size_t>(k - first)];
+  return SolveGyroAided(Rfull, u, first, last, lag);
+}
+
+HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias,
+                                         const Mat3& gyr_scale, const MagFit* single,
+                                         MagFitType type, const MagFitParams& mag_params,
+                                         const HardIronSegmentParams& p) {
+  io::CheckParams(p, "hard-iron segment params");
+  HardIronSegmentation out;
+  const int n = raw.size();
+  if (!raw.has_mag() || n < 2) {
+    out.why = "no magnetometer readings";
+    return out;
+  }
+  // Detection in the frame of the shared calibration: u = R_imu_mag · A · m (IMU frame).
+  const Mat3 M = single ? QuatToMatrix(single->q_imu_mag) * single->soft_iron : Mat3::Identity();
+  const MatX3 u = raw.mag * M.transpose();
+  const MatX3 gyr = (raw.gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
+  const std::vector<Mat3> R = IntegrateRotations(raw.t, gyr);
+  const double rate = 1.0 / raw.MeanDt();
+  const int lag = std::max(1, static_cast<int>(std::lround(p.lag_s * rate)));
+  const int win = std::max(4 * lag, static_cast<int>(std::lround(p.window_s * rate)));
+  const int n_win = std::max(1, n / win);
+
+  // Per-window gyro-aided estimates (the last window takes the remainder).
+  std::vector<WindowEstimate> w;
+  for (int k = 0; k < n_win; ++k) {
+    const int first = k * win, last = k + 1 == n_win ? n - 1 : (k + 1) * win - 1;
+    const GyroAidedHardIron g = SolveGyroAided(R, u, first, last, lag);
+    if (!g.ok) continue;
+    WindowEstimate e;
+    e.first = first;
+    e.last = last;
+    e.info = g.information;
+    e.c = g.c;
+    e.info_c = g.information * g.c;
+    e.conditioning = g.conditioning;
+    w.push_back(e);
+  }
+  out.windows = static_cast<int>(w.size());
+  if (w.size() < 2) {
+    out.why = "fewer than two windows with a gyro-aided estimate (too little rotation)";
+    return out;
+  }
+  // Noise scale: the consecutive windows' differences against the scatter their standard
+  // errors predict (median of χ²₃); a step between segments affects only a few of them.
+  std::vector<double> chi2;
+  for (size_t k = 0; k + 1 < w.size(); ++k) {
+    if (w[k].conditioning < p.min_window_conditioning ||
+        w[k + 1].conditioning < p.min_window_conditioning || w[k + 1].first != w[k].last + 1)
+      continue;
+    chi2.push_back(DifferenceChi2(w[k].info, w[k].c, w[k + 1].info, w[k + 1].c));
+  }
+  if (chi2.empty()) {
+    out.why = "no two consecutive windows turn about two axes (no noise scale)";
+    return out;
+  }
+  const double s2 = std::max(1.0, Median(chi2) / kChi2Median3);
+  out.noise_scale = std::sqrt(s2);
+  for (WindowEstimate& e : w) {
+    e.info /= s2;
+    e.info_c /= s2;
+  }
+  out.threshold = ChiSquare3Quantile(p.false_alarm_probability / static_cast<double>(w.size()));
+  // The field magnitude: the single fit's, else the median |u − c| about the pooled offset.
+  Mat3 I_all;
+  Vec3 c_all;
+  double F = single ? single->field_magnitude : 0.0;
+  if (!(F > 0.0)) {
+    if (!Pool(w, 0, static_cast<int>(w.size()), &I_all, &c_all)) {
+      out.why = "the pooled gyro-aided estimate is singular";
+      return out;
+    }
+    std::vector<double> norms;
+    for (int i = 0; i < n; ++i)
+      if (u.row(i).allFinite()) norms.push_back((u.row(i).transpose() - c_all).norm());
+    F = Median(norms);
+  }
+  std::vector<int> splits;
+  BinarySegmentation(w, 0, static_cast<int>(w.size()), out.threshold, p.min_step_rel * F,
+                     &splits);
+  if (splits.empty()) {
+    out.why = "no change point of the hard iron (largest step below the threshold)";
+    return out;
+  }
+
+  // Stretches of windows, pooled, then each boundary placed to the sample and the transient
+  // around it carved out by the norm residuals of the two offsets.
+  std::vector<Stretch> st;
+  {
+    std::vector<int> edges = {0};
+    for (int s : splits) edges.push_back(s);
+    edges.push_back(static_cast<int>(w.size()));
+    for (size_t k = 0; k + 1 < edges.size(); ++k) {
+      Stretch s;
+      s.first = k == 0 ? 0 : w[static_cast<size_t>(edges[k])].first;
+      s.last = k + 2 == edges.size() ? n - 1 : w[static_cast<size_t>(edges[k + 1])].first - 1;
+      Mat3 I;
+      if (!Pool(w, edges[k], edges[k + 1], &I, &s.c)) {
+        out.why = "a stretch's pooled gyro-aided estimate is singular";
+        return out;
+      }
+      std::vector<double> norms;
+      for (int i = s.first; i <= s.last; ++i)
+        if (u.row(i).allFinite()) norms.push_back((u.row(i).transpose() - s.c).norm());
+      s.F = Median(norms);
+      st.push_back(s);
+    }
+  }
+  const double tau = mag_params.norm_loss_scale;
+  std::vector<std::pair<int, int>> transient_idx;
+  for (size_t k = 0; k + 1 < st.size(); ++k) {
+    Stretch& a = st[k];
+    Stretch& b = st[k + 1];
+    // Search the boundary within one window either side of the windows' boundary.
+    const int lo = std::max(a.first, b.first - win), hi = std::min(b.last, b.first + win - 1);
+    auto rho = [&](const Stretch& s, int i) {
+      const double r = NormResidual(u, i, s.c, s.F);
+      return std::isfinite(r) ? std::min(r * r, tau * tau) : 0.0;
+    };
+    // cost(p) = Σ_{lo ≤ i < p} ρ_a(i) + Σ_{p ≤ i ≤ hi} ρ_b(i), over p in [lo, hi + 1].
+    double right = 0.0;
+    for (int i = lo; i <= hi; ++i) right += rho(b, i);
+    double left = 0.0, best = right;
+    int best_p = lo;
+    for (int q = lo; q <= hi; ++q) {
+      left += rho(a, q);
+      right -= rho(b, q);
+      if (left + right < best) {
+        best = left + right;
+        best_p = q + 1;
+      }
+    }
+    // The transient: around the boundary, samples neither offset explains (both residuals above
+    // the robust scale), joined across gaps shorter than the lag.
+    auto unexplained = [&](int i) {
+      const double ra = std::abs(NormResidual(u, i, a.c, a.F));
+      const double rb = std::abs(NormResidual(u, i, b.c, b.F));
+      return std::isfinite(ra) && std::isfinite(rb) && ra > tau && rb > tau;
+    };
+    int t0 = best_p, t1 = best_p - 1;  // empty
+    for (int i = best_p - 1, quiet = 0; i >= lo && quiet < lag; --i) {
+      if (unexplained(i)) {
+        t0 = i;
+        quiet = 0;
+      } else {
+        ++quiet;
+      }
+    }
+    for (int i = best_p, quiet = 0; i <= hi && quiet < lag; ++i) {
+      if (unexplained(i)) {
+        t1 = i;
+        quiet = 0;
+      } else {
+        ++quiet;
+      }
+    }
+    if (t1 < best_p - 1) t1 = best_p - 1;
+    if (t0 > best_p) t0 = best_p;
+    a.last = t0 - 1;
+    b.first = t1 + 1;
+    out.change_times_s.push_back(raw.t[std::min(best_p, n - 1)]);
+    if (t1 >= t0) transient_idx.push_back({t0, t1});
+  }
+  // Too-short stretches go to the transient.
+  std::vector<Stretch> kept;
+  for (const Stretch& s : st) {
+    if (s.last >= s.first && raw.t[s.last] - raw.t[s.first] >= p.min_segment_s) {
+      kept.push_back(s);
+    } else if (s.last >= s.first) {
+      transient_idx.push_back({s.first, s.last});
+    }
+  }
+  std::sort(transient_idx.begin(), transient_idx.end());
+  for (const auto& tr : transient_idx) out.transients.push_back({raw.t[tr.first], raw.t[tr.second]});
+  if (kept.size() < 2) {
+    out.why = "change points found, but fewer than two segments last " +
+              Fixed(p.min_segment_s, 1) + " s";
+    return out;
+  }
+
+  // Per-segment fits of the type asked for; the best-determined one's soft iron and rotation
+  // are shared.
+  std::vector<ImuLog> logs;
+  for (const Stretch& s : kept) logs.push_back(SliceImuLog(raw, s.first, s.last + 1));
+  std::vector<std::string> refusals(kept.size());
+  for (size_t k = 0; k < kept.size(); ++k) {
+    try {
+      MagFit f = FitMagnetometer(logs[k], type, mag_params);
+      const bool better = out.shared_segment < 0 ||
+                          TypeRank(f.type) > TypeRank(out.shared.type) ||
+                          (TypeRank(f.type) == TypeRank(out.shared.type) &&
+                           f.samples > out.shared.samples);
+      if (better) {
+        out.shared = f;
+        out.shared_segment = static_cast<int>(k);
+      }
+    } catch (const Error& e) {
+      refusals[k] = e.what();
+    }
+  }
+  if (out.shared_segment < 0) {
+    // No segment determines a soft iron: the single fit's when there is one, else the identity.
+    if (single) {
+      out.shared = *single;
+    } else {
+      out.shared = MagFit{};
+      out.shared.field_magnitude = F;
+    }
+  }
+  const Mat3 A = out.shared.soft_iron;
+  const Mat3 Ms = QuatToMatrix(out.shared.q_imu_mag) * A;
+  const Mat3 Ms_inv = Ms.inverse();
+  const Mat3 A_inv = A.inverse();
+  std::vector<double> single_norms, seg_norms;
+  for (size_t k = 0; k < kept.size(); ++k) {
+    const Stretch& s = kept[k];
+    HardIronSegmentFit sf;
+    sf.first = s.first;
+    sf.last = s.last;
+    sf.t_start_s = raw.t[s.first];
+    sf.t_end_s = raw.t[s.last];
+    // The hard iron with the shared soft iron: the identity norm fit on A·m gives A·b.
+    ImuLog corrected = logs[k];
+    corrected.mag = logs[k].mag * A.transpose();
+    try {
+      const MagFit f = FitMagnetometer(corrected, MagFitType::kIdentity, mag_params);
+      sf.hard_iron = A_inv * f.hard_iron;
+      const Mat3 cov_c = f.hard_iron_std.cwiseAbs2().asDiagonal();
+      sf.hard_iron_std = (A_inv * cov_c * A_inv.transpose()).diagonal().cwiseSqrt();
+      sf.coverage = f.coverage;
+      sf.method = "norm fit";
+    } catch (const Error& e) {
+      sf.norm_fit_refusal = e.what();
+      // The gyro-aided estimate in the shared frame: c = R A b.
+      const MatX3 us = logs[k].mag * Ms.transpose();
+      const MatX3 gs =
+          (logs[k].gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
+      const GyroAidedHardIron g =
+          EstimateGyroAidedHardIron(logs[k].t, gs, us, 0, logs[k].size() - 1, lag);
+      Vec3 std_b = Vec3::Constant(std::numeric_limits<double>::infinity());
+      if (g.ok) {
+        const Mat3 cov_b = Ms_inv * (s2 * g.information.inverse()) * Ms_inv.transpose();
+        std_b = cov_b.diagonal().cwiseSqrt();
+      }
+      const double F_s = out.shared.field_magnitude > 0.0 ? out.shared.field_magnitude : F;
+      if (!g.ok || !(std_b.maxCoeff() <= p.max_gyro_aided_std_rel * F_s)) {
+        throw Error("hard-iron segment " + std::to_string(k) + " (t " + Fixed(sf.t_start_s, 2) +
+                    " to " + Fixed(sf.t_end_s, 2) + " s) refused: the norm fit is refused (" +
+                    sf.norm_fit_refusal + ") and the gyro-aided estimate " +
+                    (g.ok ? "has a standard error of " + Fixed(std_b.maxCoeff(), 3) +
+                                " (at most " + Fixed(p.max_gyro_aided_std_rel * F_s, 3) +
+                                " allowed)"
+                          : std::string("is singular (rotation about one axis only)")) +
+                    "; pass --hard-iron-segments off for one hard iron");
+      }
+      sf.hard_iron = Ms_inv * g.c;
+      sf.hard_iron_std = std_b;
+      std::vector<Vec3> dirs;
+      for (int i = 0; i < logs[k].size(); ++i) {
+        const Vec3 v = A * (logs[k].mag.row(i).transpose() - sf.hard_iron);
+        if (v.allFinite() && v.norm() > 0.0) dirs.push_back(v.normalized());
+      }
+      sf.coverage = DirectionCoverage(dirs);
+      sf.method = "gyro-aided";
+    }
+    std::vector<double> before, after;
+    for (int i = s.first; i <= s.last; ++i) {
+      const Vec3 m = raw.mag.row(i).transpose();
+      if (!m.allFinite()) continue;
+      before.push_back(m.norm());
+      after.push_back((A * (m - sf.hard_iron)).norm());
+      seg_norms.push_back(after.back());
+      if (single) single_norms.push_back((single->soft_iron * (m - single->hard_iron)).norm());
+    }
+    sf.norm_spread_before = RelativeSpread(before);
+    sf.norm_spread_after = RelativeSpread(after);
+    out.segments.push_back(sf);
+  }
+  if (out.shared_segment < 0) {
+    // The top-level hard iron: the longest segment's.
+    int longest = 0;
+    for (size_t k = 0; k < kept.size(); ++k) {
+      if (kept[k].last - kept[k].first >
+          kept[static_cast<size_t>(longest)].last - kept[static_cast<size_t>(longest)].first)
+        longest = static_cast<int>(k);
+    }
+    out.shared_segment = longest;
+  }
+  out.shared.hard_iron = out.segments[static_cast<size_t>(out.shared_segment)].hard_iron;
+  out.norm_spread_segmented = RelativeSpread(seg_norms);
+  out.norm_spread_single = single ? RelativeSpread(single_norms) : 0.0;
+  if (single && !(out.norm_spread_segmented <= p.max_spread_ratio * out.norm_spread_single)) {
+    out.why = "change points found, but the segments' norm spread " +
+              Fixed(100.0 * out.norm_spread_segmented, 2) + " % is not below " +
+              Fixed(100.0 * p.max_spread_ratio, 0) + " % of the single fit's " +
+              Fixed(100.0 * out.norm_spread_single, 2) + " %";
+    return out;
+  }
+  out.used = true;
+  out.why = single ? "the segments lower the norm spread from " +
+                         Fixed(100.0 * out.norm_spread_single, 2) + " % to " +
+                         Fixed(100.0 * out.norm_spread_segmented, 2) + " %"
+                   : "the single fit is refused; the segments are determined";
+  return out;
+}
+
+}  // namespace mimu::calib

@@ -1,0 +1,157 @@
+// Hard-iron segments: a magnet or ferromagnetic part fixed to the IMU for a while is a new hard
+// iron for that while, so the hard iron is piecewise constant in time. This finds where it
+// changes from the log itself and fits one hard iron per stretch (core/types.h
+// MagHardIronSegment), the soft iron and R_imu_mag shared.
+//
+// Physics (Troni & Whitcomb 2013, "Adaptive estimation of measurement bias in three-dimensional
+// field sensors with angular-rate sensors", J. Field Robotics 32(4), Eq. 3–5): for a constant
+// earth-frame field h and a constant sensor-frame offset c, u(t) − c = R(t)ᵀ h, hence
+// du/dt = −ω × (u − c). Used here in its exact discrete form over a lag of L samples,
+//   u_{k+L} − ΔR_kᵀ u_k = (I − ΔR_kᵀ) c,   ΔR_k = R_kᵀ R_{k+L} from the gyro alone,
+// which is linear in c; over a window that turns about two or more axes c follows by linear least
+// squares, even where the field directions cover little of the sphere. u = R_imu_mag · A · m_raw
+// (the readings with the shared soft iron, in the IMU frame, where the gyro measures ω), so
+// c = R_imu_mag · A · b. BROAD's gyro and magnetometer are one chip's axes: R_imu_mag is the
+// identity unless a fit estimated it.
+//
+// Change points: binary segmentation of the per-window estimates. A split is kept when the
+// information-weighted means on its two sides differ by more than their standard errors allow
+// (χ²₃ at a false-alarm probability per log, Bonferroni over the windows), with the windows'
+// standard errors scaled by the ratio of their consecutive differences' scatter to the scatter
+// those errors predict (their own noise, not a constant tuned on any data set), and when the
+// step is larger than a hard iron the norm fit's robust loss would absorb. Each boundary is then
+// placed to the sample by the norm residuals of the two hard irons, and the samples neither
+// explains around it are the transient (the handling while the magnet is attached or removed).
+#ifndef MIMU_CALIB_HARD_IRON_SEGMENTS_H_
+#define MIMU_CALIB_HARD_IRON_SEGMENTS_H_
+
+#include <string>
+#include <vector>
+
+#include "calib/mag_ellipsoid.h"
+#include "core/params.h"
+#include "core/types.h"
+
+namespace mimu::calib {
+
+/// Whether `mimu calibrate` may give the magnetometer a hard iron per time segment.
+enum class HardIronSegmentsMode {
+  kOff,   ///< one hard iron for the whole log
+  kAuto,  ///< segments only when change points are found and the per-segment fit explains the
+          ///< field norm better than the single fit
+};
+io::Choices<HardIronSegmentsMode> HardIronSegmentsModeChoices();
+const char* HardIronSegmentsModeName(HardIronSegmentsMode mode);
+
+struct HardIronSegmentParams {
+  /// Lag of the gyro-aided difference u_{k+L} − ΔRᵀ u_k (s); default 0.25: at 1 rad/s a turn
+  /// of 0.25 rad, enough to lift the difference above the magnetometer noise, while the gyro's
+  /// bias error over it (0.01 rad/s · 0.25 s · 50 µT ≈ 0.1 µT) stays below that noise.
+  double lag_s = 0.25;
+  /// Length of the windows with one gyro-aided estimate each (s); default 3: with 100–300 Hz
+  /// readings several hundred differences each, and short against a magnet held for a while.
+  double window_s = 3.0;
+  /// Probability per log of a change point found where there is none (the χ²₃ test of a split
+  /// against its standard errors, Bonferroni over the windows); default 1e-3.
+  double false_alarm_probability = 1e-3;
+  /// Smallest hard-iron step kept, as a fraction of the field magnitude; default 0.02 (the
+  /// norm fit's Cauchy scale, MagFitParams::norm_loss_scale): a smaller step moves the norm by
+  /// less than the robust loss already tolerates, so one hard iron serves.
+  double min_step_rel = 0.02;
+  /// Segments shorter than this (s) are not fitted but left to the transient; default 10: a
+  /// segment needs turns about several axes to determine its own hard iron.
+  double min_segment_s = 10.0;
+  /// auto keeps the segments only when they lower the norm spread (std/mean of |m| over the
+  /// segments' samples) to at most this fraction of the single fit's; default 0.8: a real
+  /// hard-iron step leaves a large spread to one hard iron, a spurious split barely changes it.
+  double max_spread_ratio = 0.8;
+  /// A gyro-aided segment estimate is used (where the norm fit is refused) only when its largest
+  /// standard error (scaled like the windows') is below this fraction of the field magnitude;
+  /// default 0.01 (0.5 µT on 50 µT): otherwise the segment is refused.
+  double max_gyro_aided_std_rel = 0.01;
+  /// Windows with a turn about a second axis weaker than this (smallest over largest eigenvalue
+  /// of their normal matrix) do not enter the noise scale; default 1e-3 (see
+  /// kMinOrientedConditioning in mag_sphere.h: about ±4° about each axis).
+  double min_window_conditioning = 1e-3;
+
+  template <class V>
+  void Visit(V& v) {
+    v("lag_s", &lag_s, io::Positive());
+    v("window_s", &window_s, io::Positive());
+    v("false_alarm_probability", &false_alarm_probability, io::OpenClosed(0.0, 1.0));
+    v("min_step_rel", &min_step_rel, io::AtLeast(0.0));
+    v("min_segment_s", &min_segment_s, io::AtLeast(0.0));
+    v("max_spread_ratio", &max_spread_ratio, io::OpenClosed(0.0, 1.0));
+    v("max_gyro_aided_std_rel", &max_gyro_aided_std_rel, io::Positive());
+    v("min_window_conditioning", &min_window_conditioning, io::Closed(0.0, 1.0));
+  }
+};
+
+/// The gyro-aided linear estimate of c = R_imu_mag · A · b over a set of samples (see above).
+struct GyroAidedHardIron {
+  bool ok = false;              ///< false: fewer than 10 differences or a singular normal matrix
+  Vec3 c = Vec3::Zero();        ///< offset of u = R_imu_mag·A·m, IMU frame, mag unit
+  Mat3 information = Mat3::Zero();  ///< inverse covariance of c (white residuals)
+  double conditioning = 0.0;    ///< smallest / largest eigenvalue of the normal matrix
+  double rms_residual = 0.0;    ///< per component
+  int differences = 0;
+};
+
+/// One fitted segment and its diagnostics.
+struct HardIronSegmentFit {
+  double t_start_s = 0.0;
+  double t_end_s = 0.0;
+  int first = 0, last = 0;            ///< sample indices, inclusive
+  Vec3 hard_iron = Vec3::Zero();      ///< b, mag frame and unit
+  Vec3 hard_iron_std = Vec3::Zero();  ///< its standard error per axis
+  std::string method;                 ///< "norm fit" or "gyro-aided"
+  std::string norm_fit_refusal;       ///< why the norm fit was not used (empty when it was)
+  double coverage = 0.0;              ///< of the calibrated directions
+  double norm_spread_before = 0.0;    ///< std/mean of |m_raw| over the segment
+  double norm_spread_after = 0.0;     ///< ... of |A (m − b)| with the segment's b
+};
+
+/// The segmentation's result and evidence.
+struct HardIronSegmentation {
+  /// true: segments are to be used (the evidence holds); false: one hard iron (`why` says why).
+  bool used = false;
+  std::string why;
+  int windows = 0;                 ///< windows with a gyro-aided estimate
+  double noise_scale = 1.0;        ///< factor on the windows' standard errors (≥ 1)
+  double threshold = 0.0;          ///< χ²₃ threshold of a split
+  std::vector<double> change_times_s;  ///< refined change points (also when not used)
+  std::vector<HardIronSegmentFit> segments;
+  /// Transients between segments, [t_start_s, t_end_s] pairs (the top-level hard iron applies).
+  std::vector<std::pair<double, double>> transients;
+  double norm_spread_single = 0.0;     ///< std/mean of |m| with the single fit, segments' samples
+  double norm_spread_segmented = 0.0;  ///< ... with each segment's own hard iron
+  /// The fit whose soft iron, R_imu_mag and field are shared (the best-determined segment's).
+  MagFit shared;
+  int shared_segment = -1;  ///< its index in segments; its b is also the top-level hard iron
+};
+
+/// The gyro-aided estimate over samples [first, last] of `u` (N x 3, IMU frame) with the
+/// calibrated gyro `gyr` (rad/s) and times `t`; `lag` in samples.
+GyroAidedHardIron EstimateGyroAidedHardIron(const VecX& t, const MatX3& gyr, const MatX3& u,
+                                            int first, int last, int lag);
+
+/// Finds the change points of the hard iron in `raw` (gyro corrected by `gyr_bias`, `gyr_scale`)
+/// and, when there are some, fits each segment: the magnetometer fit `type` per segment, the
+/// best-determined (richest type, then most readings) shared; each segment's hard iron then by the
+/// identity norm fit with that soft iron, or by the gyro-aided estimate where the norm fit is
+/// refused. `single` is the fit of the whole log (nullptr when it was refused: the detection then
+/// uses A = I, R = I). Throws mimu::Error naming the segment when a segment is determined by
+/// neither. Never throws for a log without change points (used = false).
+HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias,
+                                         const Mat3& gyr_scale, const MagFit* single,
+                                         MagFitType type, const MagFitParams& mag_params,
+                                         const HardIronSegmentParams& params = {});
+
+/// Survival function of the χ² distribution with 3 degrees of freedom,
+/// P(X > x) = erfc(√(x/2)) + √(2x/π) e^{−x/2}; and its inverse by bisection.
+double ChiSquare3Survival(double x);
+double ChiSquare3Quantile(double survival);
+
+}  // namespace mimu::calib
+
+#endif  // MIMU_CALIB_HARD_IRON_SEGMENTS_H_
