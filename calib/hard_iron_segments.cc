@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 
+#include "calib/mag_sphere.h"
 #include "core/conventions.h"
 #include "core/error.h"
 #include "core/imu_checks.h"
@@ -189,6 +190,7 @@ struct Stretch {
   int first = 0, last = 0;
   Vec3 c = Vec3::Zero();  ///< pooled gyro-aided offset
   double F = 0.0;         ///< median |u − c|
+  int first_window = 0, last_window = 0;  ///< its windows, inclusive
 };
 
 }  // namespace
@@ -244,7 +246,9 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
     return out;
   }
   // Detection in the frame of the shared calibration: u = R_imu_mag · A · m (IMU frame).
-  const Mat3 M = single ? QuatToMatrix(single->q_imu_mag) * single->soft_iron : Mat3::Identity();
+  const Mat3 M =
+      single ? Mat3(QuatToMatrix(single->q_imu_mag) * single->soft_iron) : Mat3(Mat3::Identity());
+  const Mat3 M_inv = M.inverse();
   const MatX3 u = raw.mag * M.transpose();
   const MatX3 gyr = (raw.gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
   const std::vector<Mat3> R = IntegrateRotations(raw.t, gyr);
@@ -252,13 +256,31 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
   const int lag = std::max(1, static_cast<int>(std::lround(p.lag_s * rate)));
   const int win = std::max(4 * lag, static_cast<int>(std::lround(p.window_s * rate)));
   const int n_win = std::max(1, n / win);
+  // The field's scale for the step and determination limits: the single fit's F, else the
+  // median reading norm (a hard iron of a few % of F moves it little).
+  double F0 = single ? single->field_magnitude : 0.0;
+  if (!(F0 > 0.0)) {
+    std::vector<double> norms;
+    for (int i = 0; i < n; ++i)
+      if (u.row(i).allFinite()) norms.push_back(u.row(i).norm());
+    F0 = norms.empty() ? 0.0 : Median(norms);
+  }
+  if (!(F0 > 0.0)) {
+    out.why = "no finite magnetometer readings";
+    return out;
+  }
+  const double min_step = p.min_step_rel * F0;
 
-  // Per-window gyro-aided estimates (the last window takes the remainder).
+  // Per-window gyro-aided estimates (the last window takes the remainder). Only windows whose
+  // standard errors are below the smallest step of interest take part: at rest (or turning
+  // about one axis) a window says nothing about a step, and the norm places the boundaries.
   std::vector<WindowEstimate> w;
   for (int k = 0; k < n_win; ++k) {
     const int first = k * win, last = k + 1 == n_win ? n - 1 : (k + 1) * win - 1;
     const GyroAidedHardIron g = SolveGyroAided(R, u, first, last, lag);
     if (!g.ok) continue;
+    const Vec3 std_c = g.information.inverse().diagonal().cwiseSqrt();
+    if (!(std_c.maxCoeff() <= min_step)) continue;
     WindowEstimate e;
     e.first = first;
     e.last = last;
@@ -270,20 +292,18 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
   }
   out.windows = static_cast<int>(w.size());
   if (w.size() < 2) {
-    out.why = "fewer than two windows with a gyro-aided estimate (too little rotation)";
+    out.why = "fewer than two windows determine the hard iron by the gyro (too little rotation)";
     return out;
   }
   // Noise scale: the consecutive windows' differences against the scatter their standard
   // errors predict (median of χ²₃); a step between segments affects only a few of them.
   std::vector<double> chi2;
   for (size_t k = 0; k + 1 < w.size(); ++k) {
-    if (w[k].conditioning < p.min_window_conditioning ||
-        w[k + 1].conditioning < p.min_window_conditioning || w[k + 1].first != w[k].last + 1)
-      continue;
+    if (w[k + 1].first != w[k].last + 1) continue;
     chi2.push_back(DifferenceChi2(w[k].info, w[k].c, w[k + 1].info, w[k + 1].c));
   }
   if (chi2.empty()) {
-    out.why = "no two consecutive windows turn about two axes (no noise scale)";
+    out.why = "no two consecutive windows determine the hard iron (no noise scale)";
     return out;
   }
   const double s2 = std::max(1.0, Median(chi2) / kChi2Median3);
@@ -293,39 +313,32 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
     e.info_c /= s2;
   }
   out.threshold = ChiSquare3Quantile(p.false_alarm_probability / static_cast<double>(w.size()));
-  // The field magnitude: the single fit's, else the median |u − c| about the pooled offset.
   Mat3 I_all;
   Vec3 c_all;
-  double F = single ? single->field_magnitude : 0.0;
-  if (!(F > 0.0)) {
-    if (!Pool(w, 0, static_cast<int>(w.size()), &I_all, &c_all)) {
-      out.why = "the pooled gyro-aided estimate is singular";
-      return out;
-    }
-    std::vector<double> norms;
-    for (int i = 0; i < n; ++i)
-      if (u.row(i).allFinite()) norms.push_back((u.row(i).transpose() - c_all).norm());
-    F = Median(norms);
+  if (!Pool(w, 0, static_cast<int>(w.size()), &I_all, &c_all)) {
+    out.why = "the pooled gyro-aided estimate is singular";
+    return out;
   }
   std::vector<int> splits;
-  BinarySegmentation(w, 0, static_cast<int>(w.size()), out.threshold, p.min_step_rel * F,
-                     &splits);
+  BinarySegmentation(w, 0, static_cast<int>(w.size()), out.threshold, min_step, &splits);
   if (splits.empty()) {
-    out.why = "no change point of the hard iron (largest step below the threshold)";
+    out.why = "no change point of the hard iron (no step of " + Fixed(100.0 * p.min_step_rel, 1) +
+              " % of the field beyond its standard errors)";
     return out;
   }
 
-  // Stretches of windows, pooled, then each boundary placed to the sample and the transient
-  // around it carved out by the norm residuals of the two offsets.
+  // Stretches of windows, pooled: the core from the first to the last window of each.
   std::vector<Stretch> st;
   {
     std::vector<int> edges = {0};
-    for (int s : splits) edges.push_back(s);
+    for (int e : splits) edges.push_back(e);
     edges.push_back(static_cast<int>(w.size()));
     for (size_t k = 0; k + 1 < edges.size(); ++k) {
       Stretch s;
-      s.first = k == 0 ? 0 : w[static_cast<size_t>(edges[k])].first;
-      s.last = k + 2 == edges.size() ? n - 1 : w[static_cast<size_t>(edges[k + 1])].first - 1;
+      s.first_window = edges[k];
+      s.last_window = edges[k + 1] - 1;
+      s.first = w[static_cast<size_t>(s.first_window)].first;
+      s.last = w[static_cast<size_t>(s.last_window)].last;
       Mat3 I;
       if (!Pool(w, edges[k], edges[k + 1], &I, &s.c)) {
         out.why = "a stretch's pooled gyro-aided estimate is singular";
@@ -338,18 +351,70 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
       st.push_back(s);
     }
   }
+  // A split the norm does not support is undone: of two neighbouring stretches whose own
+  // offsets leave a norm spread over their cores above max_spread_ratio times that of their
+  // pooled offset (a drift of the gyro-aided estimates, not a step), the least supported pair is
+  // merged first, until every split is supported.
+  auto add_norms = [&](const Stretch& s, const Vec3& c, std::vector<double>* out_norms) {
+    for (int i = s.first; i <= s.last; ++i)
+      if (u.row(i).allFinite()) out_norms->push_back((u.row(i).transpose() - c).norm());
+  };
+  while (st.size() >= 2) {
+    double worst = -1.0;
+    size_t worst_k = 0;
+    Vec3 worst_c = Vec3::Zero();
+    for (size_t k = 0; k + 1 < st.size(); ++k) {
+      Mat3 I;
+      Vec3 c_m;
+      if (!Pool(w, st[k].first_window, st[k + 1].last_window + 1, &I, &c_m)) continue;
+      std::vector<double> own, merged;
+      add_norms(st[k], st[k].c, &own);
+      add_norms(st[k + 1], st[k + 1].c, &own);
+      add_norms(st[k], c_m, &merged);
+      add_norms(st[k + 1], c_m, &merged);
+      const double ratio = RelativeSpread(own) / RelativeSpread(merged);
+      if (ratio > worst) {
+        worst = ratio;
+        worst_k = k;
+        worst_c = c_m;
+      }
+    }
+    if (!(worst > p.max_spread_ratio)) break;
+    Stretch& a = st[worst_k];
+    const Stretch& b = st[worst_k + 1];
+    a.last_window = b.last_window;
+    a.last = b.last;
+    a.c = worst_c;
+    std::vector<double> norms;
+    add_norms(a, a.c, &norms);
+    a.F = Median(norms);
+    st.erase(st.begin() + static_cast<std::ptrdiff_t>(worst_k) + 1);
+  }
+  if (st.size() < 2) {
+    out.why = "change points found, but no step lowers the norm spread below " +
+              Fixed(100.0 * p.max_spread_ratio, 0) + " % of one hard iron's";
+    return out;
+  }
+  // A sample is explained by a stretch when its relative norm residual is within the norm
+  // fit's robust scale; runs of unexplained samples are joined across gaps shorter than the lag.
   const double tau = mag_params.norm_loss_scale;
+  auto explained = [&](const Stretch& s, int i) {
+    const double r = NormResidual(u, i, s.c, s.F);
+    return !std::isfinite(r) || std::abs(r) <= tau;
+  };
   std::vector<std::pair<int, int>> transient_idx;
+  // Each boundary to the sample: the split minimising the clipped squared norm residuals of the
+  // two offsets, within the last window of one stretch and the first of the next (and any
+  // undetermined windows between); the transient: the samples around it neither explains.
   for (size_t k = 0; k + 1 < st.size(); ++k) {
     Stretch& a = st[k];
     Stretch& b = st[k + 1];
-    // Search the boundary within one window either side of the windows' boundary.
-    const int lo = std::max(a.first, b.first - win), hi = std::min(b.last, b.first + win - 1);
+    const int lo = w[static_cast<size_t>(a.last_window)].first;
+    const int hi = w[static_cast<size_t>(b.first_window)].last;
     auto rho = [&](const Stretch& s, int i) {
       const double r = NormResidual(u, i, s.c, s.F);
       return std::isfinite(r) ? std::min(r * r, tau * tau) : 0.0;
     };
-    // cost(p) = Σ_{lo ≤ i < p} ρ_a(i) + Σ_{p ≤ i ≤ hi} ρ_b(i), over p in [lo, hi + 1].
     double right = 0.0;
     for (int i = lo; i <= hi; ++i) right += rho(b, i);
     double left = 0.0, best = right;
@@ -362,13 +427,7 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
         best_p = q + 1;
       }
     }
-    // The transient: around the boundary, samples neither offset explains (both residuals above
-    // the robust scale), joined across gaps shorter than the lag.
-    auto unexplained = [&](int i) {
-      const double ra = std::abs(NormResidual(u, i, a.c, a.F));
-      const double rb = std::abs(NormResidual(u, i, b.c, b.F));
-      return std::isfinite(ra) && std::isfinite(rb) && ra > tau && rb > tau;
-    };
+    auto unexplained = [&](int i) { return !explained(a, i) && !explained(b, i); };
     int t0 = best_p, t1 = best_p - 1;  // empty
     for (int i = best_p - 1, quiet = 0; i >= lo && quiet < lag; --i) {
       if (unexplained(i)) {
@@ -386,12 +445,38 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
         ++quiet;
       }
     }
-    if (t1 < best_p - 1) t1 = best_p - 1;
-    if (t0 > best_p) t0 = best_p;
     a.last = t0 - 1;
     b.first = t1 + 1;
     out.change_times_s.push_back(raw.t[std::min(best_p, n - 1)]);
     if (t1 >= t0) transient_idx.push_back({t0, t1});
+  }
+  // Before the first and after the last stretch's windows: the samples its offset explains,
+  // outward from its core until a run of the lag's length is unexplained; the rest a transient.
+  {
+    Stretch& f = st.front();
+    int start = f.first;
+    for (int i = f.first - 1, quiet = 0; i >= 0 && quiet < lag; --i) {
+      if (explained(f, i)) {
+        start = i;
+        quiet = 0;
+      } else {
+        ++quiet;
+      }
+    }
+    f.first = start;
+    if (start > 0) transient_idx.push_back({0, start - 1});
+    Stretch& l = st.back();
+    int end = l.last;
+    for (int i = l.last + 1, quiet = 0; i < n && quiet < lag; ++i) {
+      if (explained(l, i)) {
+        end = i;
+        quiet = 0;
+      } else {
+        ++quiet;
+      }
+    }
+    l.last = end;
+    if (end < n - 1) transient_idx.push_back({end + 1, n - 1});
   }
   // Too-short stretches go to the transient.
   std::vector<Stretch> kept;
@@ -403,18 +488,43 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
     }
   }
   std::sort(transient_idx.begin(), transient_idx.end());
-  for (const auto& tr : transient_idx) out.transients.push_back({raw.t[tr.first], raw.t[tr.second]});
+  for (const auto& tr : transient_idx)
+    out.transients.push_back({raw.t[tr.first], raw.t[tr.second]});
   if (kept.size() < 2) {
     out.why = "change points found, but fewer than two segments last " +
               Fixed(p.min_segment_s, 1) + " s";
     return out;
+  }
+  // The evidence, before any fit: the norm spread over the segments' samples with each
+  // stretch's own gyro-aided offset against one hard iron (the single fit's, else the pooled
+  // gyro-aided offset of the whole log).
+  {
+    std::vector<double> one, own;
+    for (const Stretch& s : kept) {
+      for (int i = s.first; i <= s.last; ++i) {
+        if (!u.row(i).allFinite()) continue;
+        own.push_back((u.row(i).transpose() - s.c).norm());
+        one.push_back(single ? (single->soft_iron * (raw.mag.row(i).transpose() -
+                                                     single->hard_iron))
+                                   .norm()
+                             : (u.row(i).transpose() - c_all).norm());
+      }
+    }
+    out.norm_spread_single = RelativeSpread(one);
+    out.norm_spread_segmented = RelativeSpread(own);
+    if (!(out.norm_spread_segmented <= p.max_spread_ratio * out.norm_spread_single)) {
+      out.why = "change points found, but the segments' norm spread " +
+                Fixed(100.0 * out.norm_spread_segmented, 2) + " % is not below " +
+                Fixed(100.0 * p.max_spread_ratio, 0) + " % of one hard iron's " +
+                Fixed(100.0 * out.norm_spread_single, 2) + " %";
+      return out;
+    }
   }
 
   // Per-segment fits of the type asked for; the best-determined one's soft iron and rotation
   // are shared.
   std::vector<ImuLog> logs;
   for (const Stretch& s : kept) logs.push_back(SliceImuLog(raw, s.first, s.last + 1));
-  std::vector<std::string> refusals(kept.size());
   for (size_t k = 0; k < kept.size(); ++k) {
     try {
       MagFit f = FitMagnetometer(logs[k], type, mag_params);
@@ -426,24 +536,28 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
         out.shared = f;
         out.shared_segment = static_cast<int>(k);
       }
-    } catch (const Error& e) {
-      refusals[k] = e.what();
+    } catch (const Error&) {
+      // Not determined alone: the segment takes the shared soft iron below.
     }
   }
-  if (out.shared_segment < 0) {
+  const bool shared_from_segment = out.shared_segment >= 0;
+  if (!shared_from_segment) {
     // No segment determines a soft iron: the single fit's when there is one, else the identity.
     if (single) {
       out.shared = *single;
     } else {
       out.shared = MagFit{};
-      out.shared.field_magnitude = F;
+      std::vector<double> norms;
+      for (const Stretch& s : kept) norms.push_back(s.F);
+      out.shared.field_magnitude = Median(norms);
     }
   }
   const Mat3 A = out.shared.soft_iron;
   const Mat3 Ms = QuatToMatrix(out.shared.q_imu_mag) * A;
   const Mat3 Ms_inv = Ms.inverse();
   const Mat3 A_inv = A.inverse();
-  std::vector<double> single_norms, seg_norms;
+  const double F_s = out.shared.field_magnitude > 0.0 ? out.shared.field_magnitude : F0;
+  std::vector<double> seg_norms;
   for (size_t k = 0; k < kept.size(); ++k) {
     const Stretch& s = kept[k];
     HardIronSegmentFit sf;
@@ -463,10 +577,9 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
       sf.method = "norm fit";
     } catch (const Error& e) {
       sf.norm_fit_refusal = e.what();
-      // The gyro-aided estimate in the shared frame: c = R A b.
+      // The gyro-aided estimate in the shared frame (c = R A b) over the segment.
       const MatX3 us = logs[k].mag * Ms.transpose();
-      const MatX3 gs =
-          (logs[k].gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
+      const MatX3 gs = (logs[k].gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
       const GyroAidedHardIron g =
           EstimateGyroAidedHardIron(logs[k].t, gs, us, 0, logs[k].size() - 1, lag);
       Vec3 std_b = Vec3::Constant(std::numeric_limits<double>::infinity());
@@ -474,26 +587,45 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
         const Mat3 cov_b = Ms_inv * (s2 * g.information.inverse()) * Ms_inv.transpose();
         std_b = cov_b.diagonal().cwiseSqrt();
       }
-      const double F_s = out.shared.field_magnitude > 0.0 ? out.shared.field_magnitude : F;
-      if (!g.ok || !(std_b.maxCoeff() <= p.max_gyro_aided_std_rel * F_s)) {
-        throw Error("hard-iron segment " + std::to_string(k) + " (t " + Fixed(sf.t_start_s, 2) +
-                    " to " + Fixed(sf.t_end_s, 2) + " s) refused: the norm fit is refused (" +
-                    sf.norm_fit_refusal + ") and the gyro-aided estimate " +
-                    (g.ok ? "has a standard error of " + Fixed(std_b.maxCoeff(), 3) +
-                                " (at most " + Fixed(p.max_gyro_aided_std_rel * F_s, 3) +
-                                " allowed)"
-                          : std::string("is singular (rotation about one axis only)")) +
-                    "; pass --hard-iron-segments off for one hard iron");
+      // With the field magnitude shared (the earth field is the same with a magnet attached)
+      // the norm determines the hard iron from a cap of directions too: the known-radius
+      // sphere fit from the gyro-aided start, where its standard errors allow.
+      std::vector<Vec3> pts;
+      pts.reserve(static_cast<size_t>(us.rows()));
+      for (int i = 0; i < us.rows(); ++i) pts.push_back(us.row(i).transpose());
+      SphereFitParams sp;
+      Vec3 c_std = Vec3::Constant(std::numeric_limits<double>::infinity());
+      // Start: the gyro-aided estimate, else the stretch's pooled one of the detection.
+      const Vec3 start = g.ok ? g.c : Vec3(Ms * (M_inv * s.c));
+      const SphereFit known = FitSphereKnownRadius(pts, F_s, start, sp, &c_std);
+      const Vec3 known_std = (Ms_inv * c_std.cwiseAbs2().asDiagonal() * Ms_inv.transpose())
+                                 .diagonal()
+                                 .cwiseSqrt();
+      if (known.ok && known_std.maxCoeff() <= p.max_gyro_aided_std_rel * F_s) {
+        sf.hard_iron = Ms_inv * known.center;
+        sf.hard_iron_std = known_std;
+        sf.method = "norm fit, known field (gyro-aided start)";
+      } else {
+        if (!g.ok || !(std_b.maxCoeff() <= p.max_gyro_aided_std_rel * F_s)) {
+          throw Error("hard-iron segment " + std::to_string(k) + " (t " + Fixed(sf.t_start_s, 2) +
+                      " to " + Fixed(sf.t_end_s, 2) + " s) refused: the norm fit is refused (" +
+                      sf.norm_fit_refusal + "), so is the known-field norm fit, and the gyro-aided estimate " +
+                      (g.ok ? "has a standard error of " + Fixed(std_b.maxCoeff(), 3) +
+                                  " (at most " + Fixed(p.max_gyro_aided_std_rel * F_s, 3) +
+                                  " allowed)"
+                            : std::string("is singular (rotation about one axis only)")) +
+                      "; pass --hard-iron-segments off for one hard iron");
+        }
+        sf.hard_iron = Ms_inv * g.c;
+        sf.hard_iron_std = std_b;
+        sf.method = "gyro-aided";
       }
-      sf.hard_iron = Ms_inv * g.c;
-      sf.hard_iron_std = std_b;
       std::vector<Vec3> dirs;
       for (int i = 0; i < logs[k].size(); ++i) {
         const Vec3 v = A * (logs[k].mag.row(i).transpose() - sf.hard_iron);
         if (v.allFinite() && v.norm() > 0.0) dirs.push_back(v.normalized());
       }
       sf.coverage = DirectionCoverage(dirs);
-      sf.method = "gyro-aided";
     }
     std::vector<double> before, after;
     for (int i = s.first; i <= s.last; ++i) {
@@ -502,13 +634,12 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
       before.push_back(m.norm());
       after.push_back((A * (m - sf.hard_iron)).norm());
       seg_norms.push_back(after.back());
-      if (single) single_norms.push_back((single->soft_iron * (m - single->hard_iron)).norm());
     }
     sf.norm_spread_before = RelativeSpread(before);
     sf.norm_spread_after = RelativeSpread(after);
     out.segments.push_back(sf);
   }
-  if (out.shared_segment < 0) {
+  if (!shared_from_segment) {
     // The top-level hard iron: the longest segment's.
     int longest = 0;
     for (size_t k = 0; k < kept.size(); ++k) {
@@ -519,20 +650,83 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
     out.shared_segment = longest;
   }
   out.shared.hard_iron = out.segments[static_cast<size_t>(out.shared_segment)].hard_iron;
-  out.norm_spread_segmented = RelativeSpread(seg_norms);
-  out.norm_spread_single = single ? RelativeSpread(single_norms) : 0.0;
-  if (single && !(out.norm_spread_segmented <= p.max_spread_ratio * out.norm_spread_single)) {
-    out.why = "change points found, but the segments' norm spread " +
-              Fixed(100.0 * out.norm_spread_segmented, 2) + " % is not below " +
-              Fixed(100.0 * p.max_spread_ratio, 0) + " % of the single fit's " +
-              Fixed(100.0 * out.norm_spread_single, 2) + " %";
-    return out;
+  // A transient may be a hard iron seen before with too little rotation to tell by the gyro (the
+  // sensor at rest before a magnet is attached or after it is removed): the longest run in it,
+  // of at least min_segment_s, that one segment's hard iron explains by the norm becomes a
+  // segment with that hard iron; the rest stays transient.
+  {
+    const size_t fitted = out.segments.size();
+    std::vector<std::pair<int, int>> rest;
+    for (const auto& tr : transient_idx) {
+      int best_len = 0, best_a = 0, best_b = -1;
+      size_t best_k = 0;
+      for (size_t k = 0; k < fitted; ++k) {
+        const Vec3 b = out.segments[k].hard_iron;
+        auto ok = [&](int i) {
+          const Vec3 m = raw.mag.row(i).transpose();
+          return m.allFinite() && std::abs((A * (m - b)).norm() - F_s) <= tau * F_s;
+        };
+        int run_a = -1, last_ok = -1;
+        for (int i = tr.first; i <= tr.second + 1; ++i) {
+          const bool good = i <= tr.second && ok(i);
+          if (good) {
+            if (run_a < 0) run_a = i;
+            last_ok = i;
+          }
+          if (run_a >= 0 && (i > tr.second || (!good && i - last_ok >= lag))) {
+            if (last_ok - run_a > best_len) {
+              best_len = last_ok - run_a;
+              best_a = run_a;
+              best_b = last_ok;
+              best_k = k;
+            }
+            run_a = -1;
+          }
+        }
+      }
+      if (best_b >= 0 && raw.t[best_b] - raw.t[best_a] >= p.min_segment_s) {
+        HardIronSegmentFit sf = out.segments[best_k];
+        sf.first = best_a;
+        sf.last = best_b;
+        sf.t_start_s = raw.t[best_a];
+        sf.t_end_s = raw.t[best_b];
+        sf.method = "as segment " + std::to_string(best_k) + " (norm)";
+        sf.norm_fit_refusal.clear();
+        std::vector<double> before, after;
+        for (int i = best_a; i <= best_b; ++i) {
+          const Vec3 m = raw.mag.row(i).transpose();
+          if (!m.allFinite()) continue;
+          before.push_back(m.norm());
+          after.push_back((A * (m - sf.hard_iron)).norm());
+          seg_norms.push_back(after.back());
+        }
+        sf.norm_spread_before = RelativeSpread(before);
+        sf.norm_spread_after = RelativeSpread(after);
+        out.segments.push_back(sf);
+        if (best_a > tr.first) rest.push_back({tr.first, best_a - 1});
+        if (best_b < tr.second) rest.push_back({best_b + 1, tr.second});
+      } else {
+        rest.push_back(tr);
+      }
+    }
+    transient_idx = rest;
+    const double shared_start = out.segments[static_cast<size_t>(out.shared_segment)].t_start_s;
+    std::sort(out.segments.begin(), out.segments.end(),
+              [](const HardIronSegmentFit& x, const HardIronSegmentFit& y) {
+                return x.t_start_s < y.t_start_s;
+              });
+    for (size_t k = 0; k < out.segments.size(); ++k) {
+      if (out.segments[k].t_start_s == shared_start) out.shared_segment = static_cast<int>(k);
+    }
+    out.transients.clear();
+    for (const auto& tr : transient_idx)
+      out.transients.push_back({raw.t[tr.first], raw.t[tr.second]});
   }
+  out.norm_spread_segmented = RelativeSpread(seg_norms);
   out.used = true;
-  out.why = single ? "the segments lower the norm spread from " +
-                         Fixed(100.0 * out.norm_spread_single, 2) + " % to " +
-                         Fixed(100.0 * out.norm_spread_segmented, 2) + " %"
-                   : "the single fit is refused; the segments are determined";
+  out.why = std::string(single ? "" : "the single fit is refused; ") +
+            "the segments lower the norm spread from " + Fixed(100.0 * out.norm_spread_single, 2) +
+            " % (one hard iron) to " + Fixed(100.0 * out.norm_spread_segmented, 2) + " %";
   return out;
 }
 

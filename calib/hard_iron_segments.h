@@ -62,7 +62,8 @@ struct HardIronSegmentParams {
   /// segment needs turns about several axes to determine its own hard iron.
   double min_segment_s = 10.0;
   /// auto keeps the segments only when they lower the norm spread (std/mean of |m| over the
-  /// segments' samples) to at most this fraction of the single fit's; default 0.8: a real
+  /// segments' samples) to at most this fraction of one hard iron's (the single fit's, or when
+  /// that is refused the pooled gyro-aided estimate of the whole log); default 0.8: a real
   /// hard-iron step leaves a large spread to one hard iron, a spurious split barely changes it.
   double max_spread_ratio = 0.8;
   /// A gyro-aided segment estimate is used (where the norm fit is refused) only when its largest
@@ -123,7 +124,7 @@ struct HardIronSegmentation {
   std::vector<HardIronSegmentFit> segments;
   /// Transients between segments, [t_start_s, t_end_s] pairs (the top-level hard iron applies).
   std::vector<std::pair<double, double>> transients;
-  double norm_spread_single = 0.0;     ///< std/mean of |m| with the single fit, segments' samples
+  double norm_spread_single = 0.0;     ///< std/mean of |m| with one hard iron, segments' samples
   double norm_spread_segmented = 0.0;  ///< ... with each segment's own hard iron
   /// The fit whose soft iron, R_imu_mag and field are shared (the best-determined segment's).
   MagFit shared;

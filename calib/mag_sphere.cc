@@ -131,6 +131,71 @@ SphereFit FitSphere(const std::vector<Vec3>& points, const SphereFitParams& p) {
   return fit;
 }
 
+SphereFit FitSphereKnownRadius(const std::vector<Vec3>& points, double radius, const Vec3& start,
+                               const SphereFitParams& p, Vec3* center_std) {
+  SphereFit fit;
+  fit.radius = radius;
+  Vec3 c = start;
+  std::vector<bool> keep(points.size());
+  for (size_t i = 0; i < points.size(); ++i) keep[i] = points[i].allFinite();
+  fit.finite = static_cast<int>(std::count(keep.begin(), keep.end(), true));
+  if (!(radius > 0.0) || !start.allFinite()) return fit;
+  Mat3 H = Mat3::Zero();
+  bool converged = false;
+  for (int round = 0; round < 12 && !converged; ++round) {
+    // Gauss-Newton on e_i = |m_i − c| − radius, de/dc = −d/|d|.
+    for (int it = 0; it < 20; ++it) {
+      H.setZero();
+      Vec3 g = Vec3::Zero();
+      for (size_t i = 0; i < points.size(); ++i) {
+        if (!keep[i]) continue;
+        const Vec3 d = points[i] - c;
+        const double len = d.norm();
+        if (!(len > 0.0)) continue;
+        const Vec3 J = -d / len;
+        H += J * J.transpose();
+        g += J * (len - radius);
+      }
+      const Eigen::LDLT<Mat3> ldlt(H);
+      if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-12)) return fit;
+      const Vec3 step = -ldlt.solve(g);
+      c += step;
+      if (!c.allFinite()) return fit;
+      if (step.norm() < 1e-10 * (1.0 + radius)) break;
+    }
+    const double tol = p.trim_rel * radius * TrimmingScale(round);
+    std::vector<bool> next(points.size(), false);
+    for (size_t i = 0; i < points.size(); ++i)
+      next[i] = points[i].allFinite() && std::abs((points[i] - c).norm() - radius) <= tol;
+    converged = next == keep && round >= 2;
+    keep = next;
+  }
+  std::vector<Vec3> dirs;
+  double ss = 0.0;
+  H.setZero();
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!keep[i]) continue;
+    const Vec3 d = points[i] - c;
+    const double len = d.norm();
+    if (!(len > 0.0)) continue;
+    dirs.push_back(d / len);
+    H += dirs.back() * dirs.back().transpose();
+    ss += (len - radius) * (len - radius);
+  }
+  fit.center = c;
+  fit.kept = static_cast<int>(dirs.size());
+  if (fit.kept == 0) return fit;
+  fit.rms_residual = std::sqrt(ss / fit.kept);
+  fit.coverage = DirectionCoverage(dirs);
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(H);
+  if (!(es.eigenvalues()(0) > 1e-12 * es.eigenvalues()(2))) return fit;
+  const double var = ss / std::max(1, fit.kept - 3);
+  if (center_std != nullptr) *center_std = (var * H.inverse()).diagonal().cwiseSqrt();
+  fit.ok = fit.kept >= p.min_points &&
+           fit.kept >= p.min_kept_fraction * static_cast<double>(fit.finite);
+  return fit;
+}
+
 OrientedHardIronFit FitHardIronWithOrientation(const std::vector<Quat>& q_ES,
                                                const std::vector<Vec3>& mag) {
   if (q_ES.size() != mag.size()) {

@@ -60,6 +60,17 @@ double DirectionCoverage(const std::vector<Vec3>& unit_directions);
 /// Fits a sphere to `points` (e.g. magnetometer samples). Non-finite points are ignored.
 SphereFit FitSphere(const std::vector<Vec3>& points, const SphereFitParams& params = {});
 
+/// The sphere fit with the radius known (the field magnitude, e.g. from another stretch of the
+/// same log: the earth field does not change when a magnet is attached to the sensor), from a
+/// start centre (e.g. the gyro-aided estimate, calib/hard_iron_segments.h): Gauss-Newton on
+/// |m_i − c| − radius over c alone, trimmed as FitSphere. With the radius fixed a cap of
+/// directions determines the centre (along its mean direction directly, across it through the
+/// curvature), so the coverage is reported, not required; `center_std` (may be null) gets the
+/// standard error per axis (white residuals), from which the caller decides. ok false: fewer
+/// kept readings than min_points or min_kept_fraction, or a singular normal matrix.
+SphereFit FitSphereKnownRadius(const std::vector<Vec3>& points, double radius, const Vec3& start,
+                               const SphereFitParams& params, Vec3* center_std);
+
 /// Hard iron with the orientations known (e.g. from optical motion capture): the linear least
 /// squares of m_k = R_kᵀ h_E + b over the pairs given, 6 unknowns, the earth-frame field h_E and
 /// the sensor-frame offset b (R_k the matrix of q_ES at sample k, core/conventions.h). Unlike

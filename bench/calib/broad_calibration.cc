@@ -4,8 +4,10 @@
 // the direction coverage and the fraction of readings the robust loss down-weighted; a refusal
 // is printed in place of the figures. Then the hard-iron segments (calib/hard_iron_segments.h,
 // as `mimu calibrate --hard-iron-segments auto`, gyro bias from the static intervals or zero):
-// their number (0: one hard iron, and why) and the norm spread over all finite readings of the
-// calibration applied with its segments (the transients with the top-level hard iron).
+// their number (0: one hard iron, and why), the norm spread over all finite readings of the
+// calibration applied with its segments (all%: the transients with the top-level hard iron),
+// over the segments' readings only (in_seg%: without the transients) and the transients' total
+// duration (s); with one hard iron both spreads are the single fit's over all readings.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cmath>
@@ -31,6 +33,8 @@ int main(int argc, char** argv) {
   app.add_option("--mag-fit", fit_name, "identity, diagonal, symmetric, full or auto");
   app.add_option("--params", params_path,
                  "magnetometer fit params JSON (calib::MagFitParams keys, read strictly)");
+  std::string only;
+  app.add_option("--trial", only, "only the trials whose name contains this");
   CLI11_PARSE(app, argc, argv);
   mimu::calib::MagFitType type = mimu::calib::MagFitType::kAuto;
   bool known = false;
@@ -59,9 +63,11 @@ int main(int argc, char** argv) {
     std::cout << "skipped: no BROAD directory " << dir << "\n";
     return 0;
   }
-  std::printf("%-44s %-9s %8s %8s %8s %7s %8s | %4s %8s  %s\n", "trial", "fit", "before%",
-              "after%", "coverage", "down%", "dip_deg", "segs", "seg_all%", "segments / why");
+  std::printf("%-44s %-9s %8s %8s %8s %7s %8s | %4s %8s %8s %7s  %s\n", "trial", "fit",
+              "before%", "after%", "coverage", "down%", "dip_deg", "segs", "all%", "in_seg%",
+              "trans_s", "segments / why");
   for (const std::string& path : mimu::eval::ListBroadTrials(dir)) {
+    if (!only.empty() && path.find(only) == std::string::npos) continue;
     const mimu::io::BroadTrial trial = mimu::io::ReadBroadMat(path);
     std::optional<mimu::calib::MagFit> single;
     std::string line;
@@ -122,8 +128,12 @@ int main(int argc, char** argv) {
       } else {
         what = h.why;
       }
-      std::printf("%s | %4zu %8.3f  %s\n", line.c_str(), h.used ? h.segments.size() : 0,
-                  100 * spread, what.c_str());
+      double transient_s = 0.0;
+      for (const auto& t : h.transients) transient_s += t.second - t.first;
+      std::printf("%s | %4zu %8.3f %8.3f %7.1f  %s\n", line.c_str(),
+                  h.used ? h.segments.size() : 0, 100 * spread,
+                  h.used ? 100 * h.norm_spread_segmented : 100 * spread,
+                  h.used ? transient_s : 0.0, what.c_str());
     } catch (const mimu::Error& e) {
       std::printf("%s | refused: %s\n", line.c_str(), e.what());
     }

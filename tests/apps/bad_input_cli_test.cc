@@ -236,7 +236,11 @@ void BadInputCliTest::WriteBadFiles() {
   Write("cal_inf.json",
         "{\"magnetometer\": {\"soft_iron\": [[1e999, 0, 0], [0, 1, 0], [0, 0, 1]]}}\n");
   Write("cal_zero_quat.json", "{\"magnetometer\": {\"rotation_to_imu_wxyz\": [0, 0, 0, 0]}}\n");
-  Write("cal_version.json", "{\"version\": 2, \"gyroscope\": {\"bias_rad_s\": [0, 0, 0]}}\n");
+  Write("cal_version.json", "{\"version\": 3, \"gyroscope\": {\"bias_rad_s\": [0, 0, 0]}}\n");
+  Write("cal_segments_overlap.json",
+        "{\"version\": 2, \"magnetometer\": {\"hard_iron_segments\": [{\"t_start_s\": 0, "
+        "\"t_end_s\": 10, \"hard_iron\": [1, 2, 3]}, {\"t_start_s\": 5, \"t_end_s\": 20, "
+        "\"hard_iron\": [1, 2, 3]}]}}\n");
 
   // Params JSON: shared defects, and a wrong type and an out-of-range value per command.
   Write("par_unknown.json", "{\"no_such_key\": 1}\n");
@@ -368,7 +372,10 @@ TEST_F(BadInputCliTest, CalibrationJsonRefusedByEveryCommandThatReadsIt) {
       {"cal_zero_quat.json",
        "cal_zero_quat.json: magnetometer: key 'rotation_to_imu_wxyz': quaternion [w, x, y, z] "
        "has zero or non-finite norm"},
-      {"cal_version.json", "cal_version.json: key 'version': format version 2 is newer"},
+      {"cal_version.json", "cal_version.json: key 'version': format version 3 is newer"},
+      {"cal_segments_overlap.json",
+       "cal_segments_overlap.json: magnetometer: key 'hard_iron_segments': segment 1: t_start_s 5 "
+       "is not after the previous segment's t_end_s 10"},
   };
   for (const auto& [file, expect] : defects) {
     SCOPED_TRACE(file);

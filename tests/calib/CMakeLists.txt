@@ -4,6 +4,7 @@ mimu_add_test(calib_tests
     alignment_test.cc
     calibrate_params_test.cc
     calibrate_test.cc
+    hard_iron_segments_test.cc
     mag_ellipsoid_test.cc
     mag_sphere_test.cc
     marker_cluster_test.cc

@@ -137,11 +137,12 @@ TEST(JsonIoTest, ErrorsNameSourceAndKey) {
 }
 
 TEST(JsonIoTest, NewerOrBadFormatVersionsAreErrors) {
-  // calib.json and alignment.json carry "version": 1; a newer format must not be misread.
+  // calib.json carries "version": 1, or 2 with hard-iron segments; alignment.json 1; a newer
+  // format must not be misread.
   const Json cal = {{"version", 1}, {"gyroscope", {{"bias_rad_s", {0.1, 0.2, 0.3}}}}};
   EXPECT_NEAR(CalibrationFromJson(cal, "c.json").gyr_bias.y(), 0.2, 0.0);
   Json newer = cal;
-  newer["version"] = 2;
+  newer["version"] = 3;
   testing::ExpectErrorContains([&] { CalibrationFromJson(newer, "c.json"); },
                                {"c.json", "version", "newer"});
   Json bad = cal;
