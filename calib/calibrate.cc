@@ -47,9 +47,9 @@ CalibrationResult CalibrateFromLog(const ImuLog& raw, const CalibrateOptions& op
       } catch (const Error& e) {
         refusal = e.what();
       }
-      out.segments = FitHardIronSegments(
-          log, out.calibration.gyr_bias, out.calibration.gyr_scale, out.mag ? &*out.mag : nullptr,
-          options.mag_fit, params.magnetometer, params.hard_iron_segments);
+      out.segments = FitHardIronSegments(log, out.calibration.gyr_bias, out.calibration.gyr_scale,
+                                         out.mag ? &*out.mag : nullptr, options.mag_fit,
+                                         params.magnetometer, params.hard_iron_segments);
       if (!out.segments->used && !out.mag) throw Error(refusal);
       if (out.segments->used) {
         out.mag = out.segments->shared;

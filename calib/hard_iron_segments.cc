@@ -3,9 +3,11 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "calib/mag_sphere.h"
@@ -62,8 +64,8 @@ GyroAidedHardIron SolveGyroAided(const std::vector<Mat3>& R, const MatX3& u, int
   for (int k = first; k + lag <= last; ++k) {
     const Vec3 a = u.row(k).transpose(), b = u.row(k + lag).transpose();
     if (!a.allFinite() || !b.allFinite()) continue;
-    const Mat3 dRt = (R[static_cast<size_t>(k)].transpose() * R[static_cast<size_t>(k + lag)])
-                         .transpose();
+    const Mat3 dRt =
+        (R[static_cast<size_t>(k)].transpose() * R[static_cast<size_t>(k + lag)]).transpose();
     d.push_back({Mat3::Identity() - dRt, b - dRt * a});
   }
   double limit = std::numeric_limits<double>::infinity();
@@ -188,8 +190,8 @@ int TypeRank(MagFitType t) {
 /// A stretch of samples with one hard iron, before fitting.
 struct Stretch {
   int first = 0, last = 0;
-  Vec3 c = Vec3::Zero();  ///< pooled gyro-aided offset
-  double F = 0.0;         ///< median |u − c|
+  Vec3 c = Vec3::Zero();                  ///< pooled gyro-aided offset
+  double F = 0.0;                         ///< median |u − c|
   int first_window = 0, last_window = 0;  ///< its windows, inclusive
 };
 
@@ -223,31 +225,104 @@ double ChiSquare3Quantile(double survival) {
 
 GyroAidedHardIron EstimateGyroAidedHardIron(const VecX& t, const MatX3& gyr, const MatX3& u,
                                             int first, int last, int lag) {
-  if (first < 0 || last >= t.size() || lag < 1 || gyr.rows() != t.size() ||
-      u.rows() != t.size()) {
+  if (first < 0 || last >= t.size() || lag < 1 || gyr.rows() != t.size() || u.rows() != t.size()) {
     throw Error("gyro-aided hard iron: sample range or sizes out of bounds");
   }
   VecX ts = t.segment(first, last - first + 1);
   const std::vector<Mat3> R = IntegrateRotations(ts, gyr.middleRows(first, last - first + 1));
   std::vector<Mat3> Rfull(static_cast<size_t>(t.size()), Mat3::Identity());
-  for (int k = first; k <= last; ++k) Rfull[static_cast<size_t>(k)] = R[static_cast<size_t>(k - first)];
+  for (int k = first; k <= last; ++k)
+    Rfull[static_cast<size_t>(k)] = R[static_cast<size_t>(k - first)];
   return SolveGyroAided(Rfull, u, first, last, lag);
 }
 
-HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias,
-                                         const Mat3& gyr_scale, const MagFit* single,
-                                         MagFitType type, const MagFitParams& mag_params,
-                                         const HardIronSegmentParams& p) {
-  io::CheckParams(p, "hard-iron segment params");
+namespace {
+
+/// The detection frame from the gyro: T = R_imu_mag · A (up to scale) of
+/// T m_{k+L} − ΔR_kᵀ T m_k = (I − ΔR_kᵀ) c_w with an offset c_w per window, so that a hard-iron
+/// step does not bend it (a norm fit over a log with a step compromises its soft iron and
+/// rotation between the two hard irons, and in a wrong frame the gyro-aided model does not
+/// hold). The offsets are eliminated per window (Schur complement of their 3 x 3 blocks) and
+/// T is the eigenvector of the smallest eigenvalue of the reduced 9 x 9 normal matrix, scaled
+/// to trace(A) = 3 with A = (TᵀT)^½ (the toolkit's gain convention). false when the two smallest
+/// eigenvalues are not well apart (too little rotation to tell T) or T is not a proper,
+/// well-conditioned map (condition above max_condition).
+bool GyroAidedFrame(const std::vector<Mat3>& R, const MatX3& mag, int win, int lag,
+                    double max_condition, Mat3* T_out) {
+  using Mat9 = Eigen::Matrix<double, 9, 9>;
+  using Mat93 = Eigen::Matrix<double, 9, 3>;
+  const int n = static_cast<int>(mag.rows());
+  std::vector<Mat9> S_w;  // per window, the reduced normal matrix
+  for (int first = 0; first + win <= n; first += win) {
+    const int last = first + win - 1;
+    Mat9 Hxx = Mat9::Zero();
+    Mat93 Hxc = Mat93::Zero();
+    Mat3 Hcc = Mat3::Zero();
+    for (int k = first; k + lag <= last; ++k) {
+      const Vec3 ma = mag.row(k).transpose(), mb = mag.row(k + lag).transpose();
+      if (!ma.allFinite() || !mb.allFinite()) continue;
+      const Mat3 dRt =
+          (R[static_cast<size_t>(k)].transpose() * R[static_cast<size_t>(k + lag)]).transpose();
+      // e = B vec(T) − G c with B = [mb_j I − ma_j ΔRᵀ]_j (vec column-major), G = I − ΔRᵀ.
+      Eigen::Matrix<double, 3, 9> B;
+      for (int j = 0; j < 3; ++j) B.block<3, 3>(0, 3 * j) = mb[j] * Mat3::Identity() - ma[j] * dRt;
+      const Mat3 G = Mat3::Identity() - dRt;
+      Hxx += B.transpose() * B;
+      Hxc -= B.transpose() * G;
+      Hcc += G.transpose() * G;
+    }
+    const Eigen::SelfAdjointEigenSolver<Mat3> es(Hcc);
+    const Vec3 ev = es.eigenvalues();
+    // Windows turning about two axes only (kMinOrientedConditioning, mag_sphere.h): in the
+    // others c_w is free along the axis and eliminating it leaves mostly noise.
+    if (!(ev[2] > 0.0) || !(ev[0] > kMinOrientedConditioning * ev[2])) continue;
+    const Mat3 Hcc_inv =
+        es.eigenvectors() * ev.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+    S_w.push_back(Hxx - Hxc * Hcc_inv * Hxc.transpose());
+  }
+  if (S_w.size() < 2) return false;
+  // A window a step falls in fits no single c_w: its residual cost stands out. Solve, leave out
+  // the windows costing more than kOutlierCost times the median, solve again (twice).
+  constexpr double kOutlierCost = 4.0;
+  std::vector<bool> keep(S_w.size(), true);
+  Eigen::SelfAdjointEigenSolver<Mat9> es;
+  for (int pass = 0; pass < 3; ++pass) {
+    Mat9 S = Mat9::Zero();
+    for (size_t k = 0; k < S_w.size(); ++k)
+      if (keep[k]) S += S_w[k];
+    es.compute(S);
+    if (pass == 2) break;
+    const Eigen::Matrix<double, 9, 1> x0 = es.eigenvectors().col(0);
+    std::vector<double> cost;
+    for (const Mat9& Sk : S_w) cost.push_back(x0.dot(Sk * x0));
+    const double med = Median(cost);
+    for (size_t k = 0; k < S_w.size(); ++k) keep[k] = cost[k] <= kOutlierCost * med;
+  }
+  const Eigen::Matrix<double, 9, 1> ev = es.eigenvalues();
+  // A determined T stands out: the next eigenvalue at least 10 times the smallest (about 3
+  // times in residual rms); otherwise some direction of T is hardly seen by the data. (Measured
+  // 34–60 on the simulated routine and on BROAD 33 and 35, docs/tuning.md.)
+  constexpr double kMinEigenGap = 10.0;
+  if (!(ev[1] > kMinEigenGap * std::max(ev[0], 1e-300))) return false;
+  const Eigen::Matrix<double, 9, 1> x = es.eigenvectors().col(0);
+  Mat3 T;
+  for (int j = 0; j < 3; ++j) T.col(j) = x.segment<3>(3 * j);
+  if (T.determinant() < 0.0) T = -T;
+  const Eigen::JacobiSVD<Mat3> svd(T, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vec3 sv = svd.singularValues();
+  if (!(sv[2] > 0.0) || !(sv[0] / sv[2] <= max_condition)) return false;
+  // A = V Σ Vᵀ, trace Σ: scale to trace(A) = 3.
+  *T_out = T * (3.0 / sv.sum());
+  return true;
+}
+
+/// FitHardIronSegments with the detection in the frame u = M · m.
+HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, const Mat3& gyr_scale,
+                                    const MagFit* single, MagFitType type,
+                                    const MagFitParams& mag_params, const HardIronSegmentParams& p,
+                                    const Mat3& M, bool frame_from_gyro) {
   HardIronSegmentation out;
   const int n = raw.size();
-  if (!raw.has_mag() || n < 2) {
-    out.why = "no magnetometer readings";
-    return out;
-  }
-  // Detection in the frame of the shared calibration: u = R_imu_mag · A · m (IMU frame).
-  const Mat3 M =
-      single ? Mat3(QuatToMatrix(single->q_imu_mag) * single->soft_iron) : Mat3(Mat3::Identity());
   const Mat3 M_inv = M.inverse();
   const MatX3 u = raw.mag * M.transpose();
   const MatX3 gyr = (raw.gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
@@ -271,24 +346,38 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
   }
   const double min_step = p.min_step_rel * F0;
 
-  // Per-window gyro-aided estimates (the last window takes the remainder). Only windows whose
-  // standard errors are below the smallest step of interest take part: at rest (or turning
-  // about one axis) a window says nothing about a step, and the norm places the boundaries.
+  // Per-window gyro-aided estimates. A window is a run of chunks of window_s (the last chunk
+  // takes the remainder), grown until its standard errors are below the smallest step of
+  // interest (a hand calibration's single-axis moves between held poses need several chunks),
+  // but not beyond min_segment_s, so that it does not straddle two changes; a run that does not
+  // get there (rest, one axis) takes no part: it says nothing about a step, and the norm places
+  // the boundaries.
+  const int max_chunks =
+      std::max(1, static_cast<int>(std::ceil(p.min_segment_s / p.window_s - 1e-9)));
   std::vector<WindowEstimate> w;
-  for (int k = 0; k < n_win; ++k) {
-    const int first = k * win, last = k + 1 == n_win ? n - 1 : (k + 1) * win - 1;
-    const GyroAidedHardIron g = SolveGyroAided(R, u, first, last, lag);
-    if (!g.ok) continue;
-    const Vec3 std_c = g.information.inverse().diagonal().cwiseSqrt();
-    if (!(std_c.maxCoeff() <= min_step)) continue;
-    WindowEstimate e;
-    e.first = first;
-    e.last = last;
-    e.info = g.information;
-    e.c = g.c;
-    e.info_c = g.information * g.c;
-    e.conditioning = g.conditioning;
-    w.push_back(e);
+  for (int k = 0; k < n_win;) {
+    const int first = k * win;
+    bool found = false;
+    int used = 1;
+    for (; used <= max_chunks && k + used <= n_win; ++used) {
+      const int last = k + used == n_win ? n - 1 : (k + used) * win - 1;
+      const GyroAidedHardIron g = SolveGyroAided(R, u, first, last, lag);
+      if (!g.ok) continue;
+      const Vec3 std_c = g.information.inverse().diagonal().cwiseSqrt();
+      if (!(std_c.maxCoeff() <= min_step)) continue;
+      WindowEstimate e;
+      e.first = first;
+      e.last = last;
+      e.info = g.information;
+      e.c = g.c;
+      e.info_c = g.information * g.c;
+      e.conditioning = g.conditioning;
+      w.push_back(e);
+      found = true;
+      break;
+    }
+    // Undetermined: move on by one chunk (the next window may start where the motion does).
+    k += found ? used : 1;
   }
   out.windows = static_cast<int>(w.size());
   if (w.size() < 2) {
@@ -327,6 +416,27 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
     return out;
   }
 
+  // A window the change falls in belongs to neither side: from the stretch's ends, windows
+  // whose estimate differs from the stretch's by more than the split threshold (χ²₃ of their
+  // own standard errors) are left to the boundary search, which takes them in.
+  auto TrimEdges = [&](Stretch* sp) {
+    Stretch& s = *sp;
+    Mat3 I;
+    for (;;) {
+      if (s.last_window <= s.first_window) break;
+      const WindowEstimate& a = w[static_cast<size_t>(s.first_window)];
+      const WindowEstimate& b = w[static_cast<size_t>(s.last_window)];
+      const double ca = (a.c - s.c).dot(a.info * (a.c - s.c));
+      const double cb = (b.c - s.c).dot(b.info * (b.c - s.c));
+      if (std::max(ca, cb) <= out.threshold) break;
+      (ca >= cb ? s.first_window : s.last_window) += ca >= cb ? 1 : -1;
+      Vec3 c;
+      if (!Pool(w, s.first_window, s.last_window + 1, &I, &c)) break;
+      s.c = c;
+    }
+    s.first = w[static_cast<size_t>(s.first_window)].first;
+    s.last = w[static_cast<size_t>(s.last_window)].last;
+  };
   // Stretches of windows, pooled: the core from the first to the last window of each.
   std::vector<Stretch> st;
   {
@@ -344,6 +454,7 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
         out.why = "a stretch's pooled gyro-aided estimate is singular";
         return out;
       }
+      TrimEdges(&s);
       std::vector<double> norms;
       for (int i = s.first; i <= s.last; ++i)
         if (u.row(i).allFinite()) norms.push_back((u.row(i).transpose() - s.c).norm());
@@ -385,6 +496,7 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
     a.last_window = b.last_window;
     a.last = b.last;
     a.c = worst_c;
+    TrimEdges(&a);
     std::vector<double> norms;
     add_norms(a, a.c, &norms);
     a.F = Median(norms);
@@ -453,7 +565,25 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
   // Before the first and after the last stretch's windows: the samples its offset explains,
   // outward from its core until a run of the lag's length is unexplained; the rest a transient.
   {
+    // The outer window may hold the end of a rest with another hard iron and the handling: the
+    // stretch starts at its first run of the lag's length that its offset explains (and ends at
+    // its last), then extends outward.
     Stretch& f = st.front();
+    for (int i = f.first, run = 0; i <= f.last; ++i) {
+      run = explained(f, i) ? run + 1 : 0;
+      if (run >= lag) {
+        f.first = i - run + 1;
+        break;
+      }
+    }
+    Stretch& l0 = st.back();
+    for (int i = l0.last, run = 0; i >= l0.first; --i) {
+      run = explained(l0, i) ? run + 1 : 0;
+      if (run >= lag) {
+        l0.last = i + run - 1;
+        break;
+      }
+    }
     int start = f.first;
     for (int i = f.first - 1, quiet = 0; i >= 0 && quiet < lag; --i) {
       if (explained(f, i)) {
@@ -491,8 +621,8 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
   for (const auto& tr : transient_idx)
     out.transients.push_back({raw.t[tr.first], raw.t[tr.second]});
   if (kept.size() < 2) {
-    out.why = "change points found, but fewer than two segments last " +
-              Fixed(p.min_segment_s, 1) + " s";
+    out.why =
+        "change points found, but fewer than two segments last " + Fixed(p.min_segment_s, 1) + " s";
     return out;
   }
   // The evidence, before any fit: the norm spread over the segments' samples with each
@@ -504,10 +634,9 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
       for (int i = s.first; i <= s.last; ++i) {
         if (!u.row(i).allFinite()) continue;
         own.push_back((u.row(i).transpose() - s.c).norm());
-        one.push_back(single ? (single->soft_iron * (raw.mag.row(i).transpose() -
-                                                     single->hard_iron))
-                                   .norm()
-                             : (u.row(i).transpose() - c_all).norm());
+        one.push_back(
+            single ? (single->soft_iron * (raw.mag.row(i).transpose() - single->hard_iron)).norm()
+                   : (u.row(i).transpose() - c_all).norm());
       }
     }
     out.norm_spread_single = RelativeSpread(one);
@@ -528,10 +657,9 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
   for (size_t k = 0; k < kept.size(); ++k) {
     try {
       MagFit f = FitMagnetometer(logs[k], type, mag_params);
-      const bool better = out.shared_segment < 0 ||
-                          TypeRank(f.type) > TypeRank(out.shared.type) ||
-                          (TypeRank(f.type) == TypeRank(out.shared.type) &&
-                           f.samples > out.shared.samples);
+      const bool better =
+          out.shared_segment < 0 || TypeRank(f.type) > TypeRank(out.shared.type) ||
+          (TypeRank(f.type) == TypeRank(out.shared.type) && f.samples > out.shared.samples);
       if (better) {
         out.shared = f;
         out.shared_segment = static_cast<int>(k);
@@ -552,93 +680,156 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
       out.shared.field_magnitude = Median(norms);
     }
   }
-  const Mat3 A = out.shared.soft_iron;
-  const Mat3 Ms = QuatToMatrix(out.shared.q_imu_mag) * A;
-  const Mat3 Ms_inv = Ms.inverse();
-  const Mat3 A_inv = A.inverse();
-  const double F_s = out.shared.field_magnitude > 0.0 ? out.shared.field_magnitude : F0;
-  std::vector<double> seg_norms;
-  for (size_t k = 0; k < kept.size(); ++k) {
-    const Stretch& s = kept[k];
-    HardIronSegmentFit sf;
-    sf.first = s.first;
-    sf.last = s.last;
-    sf.t_start_s = raw.t[s.first];
-    sf.t_end_s = raw.t[s.last];
-    // The hard iron with the shared soft iron: the identity norm fit on A·m gives A·b.
-    ImuLog corrected = logs[k];
-    corrected.mag = logs[k].mag * A.transpose();
-    try {
-      const MagFit f = FitMagnetometer(corrected, MagFitType::kIdentity, mag_params);
-      sf.hard_iron = A_inv * f.hard_iron;
-      const Mat3 cov_c = f.hard_iron_std.cwiseAbs2().asDiagonal();
-      sf.hard_iron_std = (A_inv * cov_c * A_inv.transpose()).diagonal().cwiseSqrt();
-      sf.coverage = f.coverage;
-      sf.method = "norm fit";
-    } catch (const Error& e) {
-      sf.norm_fit_refusal = e.what();
-      // The gyro-aided estimate in the shared frame (c = R A b) over the segment.
-      const MatX3 us = logs[k].mag * Ms.transpose();
-      const MatX3 gs = (logs[k].gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
-      const GyroAidedHardIron g =
-          EstimateGyroAidedHardIron(logs[k].t, gs, us, 0, logs[k].size() - 1, lag);
-      Vec3 std_b = Vec3::Constant(std::numeric_limits<double>::infinity());
-      if (g.ok) {
-        const Mat3 cov_b = Ms_inv * (s2 * g.information.inverse()) * Ms_inv.transpose();
-        std_b = cov_b.diagonal().cwiseSqrt();
+  // Each segment's hard iron with a shared soft iron and rotation (`sh`); throws the refusal of
+  // a segment nothing determines.
+  auto fit_all = [&](MagFit* sh, std::vector<HardIronSegmentFit>* segs,
+                     std::vector<double>* seg_norms) {
+    const Mat3 A = sh->soft_iron;
+    const Mat3 Ms = QuatToMatrix(sh->q_imu_mag) * A;
+    const Mat3 Ms_inv = Ms.inverse();
+    const Mat3 A_inv = A.inverse();
+    // The identity norm fits first: the field magnitude is the earth's, the same in every
+    // segment, so the shared F is their median (by readings' weight, each fit once).
+    std::vector<std::optional<MagFit>> id_fits(kept.size());
+    std::vector<std::string> id_refusals(kept.size());
+    std::vector<double> fs;
+    for (size_t k = 0; k < kept.size(); ++k) {
+      ImuLog corrected = logs[k];
+      corrected.mag = logs[k].mag * A.transpose();
+      try {
+        id_fits[k] = FitMagnetometer(corrected, MagFitType::kIdentity, mag_params);
+        fs.push_back(id_fits[k]->field_magnitude);
+      } catch (const Error& e) {
+        id_refusals[k] = e.what();
       }
-      // With the field magnitude shared (the earth field is the same with a magnet attached)
-      // the norm determines the hard iron from a cap of directions too: the known-radius
-      // sphere fit from the gyro-aided start, where its standard errors allow.
-      std::vector<Vec3> pts;
-      pts.reserve(static_cast<size_t>(us.rows()));
-      for (int i = 0; i < us.rows(); ++i) pts.push_back(us.row(i).transpose());
-      SphereFitParams sp;
-      Vec3 c_std = Vec3::Constant(std::numeric_limits<double>::infinity());
-      // Start: the gyro-aided estimate, else the stretch's pooled one of the detection.
-      const Vec3 start = g.ok ? g.c : Vec3(Ms * (M_inv * s.c));
-      const SphereFit known = FitSphereKnownRadius(pts, F_s, start, sp, &c_std);
-      const Vec3 known_std = (Ms_inv * c_std.cwiseAbs2().asDiagonal() * Ms_inv.transpose())
-                                 .diagonal()
-                                 .cwiseSqrt();
-      if (known.ok && known_std.maxCoeff() <= p.max_gyro_aided_std_rel * F_s) {
-        sf.hard_iron = Ms_inv * known.center;
-        sf.hard_iron_std = known_std;
-        sf.method = "norm fit, known field (gyro-aided start)";
-      } else {
-        if (!g.ok || !(std_b.maxCoeff() <= p.max_gyro_aided_std_rel * F_s)) {
-          throw Error("hard-iron segment " + std::to_string(k) + " (t " + Fixed(sf.t_start_s, 2) +
-                      " to " + Fixed(sf.t_end_s, 2) + " s) refused: the norm fit is refused (" +
-                      sf.norm_fit_refusal + "), so is the known-field norm fit, and the gyro-aided estimate " +
-                      (g.ok ? "has a standard error of " + Fixed(std_b.maxCoeff(), 3) +
-                                  " (at most " + Fixed(p.max_gyro_aided_std_rel * F_s, 3) +
-                                  " allowed)"
-                            : std::string("is singular (rotation about one axis only)")) +
-                      "; pass --hard-iron-segments off for one hard iron");
+    }
+    const double F_s =
+        !fs.empty() ? Median(fs) : (sh->field_magnitude > 0.0 ? sh->field_magnitude : F0);
+    sh->field_magnitude = F_s;
+    for (size_t k = 0; k < kept.size(); ++k) {
+      const Stretch& s = kept[k];
+      HardIronSegmentFit sf;
+      sf.first = s.first;
+      sf.last = s.last;
+      sf.t_start_s = raw.t[s.first];
+      sf.t_end_s = raw.t[s.last];
+      // The hard iron with the shared soft iron: the identity norm fit on A·m gives A·b.
+      try {
+        if (!id_fits[k]) throw Error(id_refusals[k]);
+        const MagFit& f = *id_fits[k];
+        sf.hard_iron = A_inv * f.hard_iron;
+        const Mat3 cov_c = f.hard_iron_std.cwiseAbs2().asDiagonal();
+        sf.hard_iron_std = (A_inv * cov_c * A_inv.transpose()).diagonal().cwiseSqrt();
+        sf.coverage = f.coverage;
+        sf.method = "norm fit";
+      } catch (const Error& e) {
+        sf.norm_fit_refusal = e.what();
+        // The gyro-aided estimate in the shared frame (c = R A b) over the segment.
+        const MatX3 us = logs[k].mag * Ms.transpose();
+        const MatX3 gs = (logs[k].gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
+        const GyroAidedHardIron g =
+            EstimateGyroAidedHardIron(logs[k].t, gs, us, 0, logs[k].size() - 1, lag);
+        Vec3 std_b = Vec3::Constant(std::numeric_limits<double>::infinity());
+        if (g.ok) {
+          const Mat3 cov_b = Ms_inv * (s2 * g.information.inverse()) * Ms_inv.transpose();
+          std_b = cov_b.diagonal().cwiseSqrt();
         }
-        sf.hard_iron = Ms_inv * g.c;
-        sf.hard_iron_std = std_b;
-        sf.method = "gyro-aided";
+        // With the field magnitude shared (the earth field is the same with a magnet attached)
+        // the norm determines the hard iron from a cap of directions too: the known-radius
+        // sphere fit from the gyro-aided start, where its standard errors allow.
+        std::vector<Vec3> pts;
+        pts.reserve(static_cast<size_t>(us.rows()));
+        for (int i = 0; i < us.rows(); ++i) pts.push_back(us.row(i).transpose());
+        SphereFitParams sp;
+        Vec3 c_std = Vec3::Constant(std::numeric_limits<double>::infinity());
+        // Start: the gyro-aided estimate, else the stretch's pooled one of the detection.
+        const Vec3 start = g.ok ? g.c : Vec3(Ms * (M_inv * s.c));
+        const SphereFit known = FitSphereKnownRadius(pts, F_s, start, sp, &c_std);
+        const Vec3 known_std =
+            (Ms_inv * c_std.cwiseAbs2().asDiagonal() * Ms_inv.transpose()).diagonal().cwiseSqrt();
+        if (known.ok && known_std.maxCoeff() <= p.max_gyro_aided_std_rel * F_s) {
+          sf.hard_iron = Ms_inv * known.center;
+          sf.hard_iron_std = known_std;
+          sf.method = "norm fit, known field (gyro-aided start)";
+        } else {
+          if (!g.ok || !(std_b.maxCoeff() <= p.max_gyro_aided_std_rel * F_s)) {
+            throw Error("hard-iron segment " + std::to_string(k) + " (t " + Fixed(sf.t_start_s, 2) +
+                        " to " + Fixed(sf.t_end_s, 2) + " s) refused: the norm fit is refused (" +
+                        sf.norm_fit_refusal +
+                        "), so is the known-field norm fit, and the gyro-aided estimate " +
+                        (g.ok ? "has a standard error of " + Fixed(std_b.maxCoeff(), 3) +
+                                    " (at most " + Fixed(p.max_gyro_aided_std_rel * F_s, 3) +
+                                    " allowed)"
+                              : std::string("is singular (rotation about one axis only)")) +
+                        "; pass --hard-iron-segments off for one hard iron");
+          }
+          sf.hard_iron = Ms_inv * g.c;
+          sf.hard_iron_std = std_b;
+          sf.method = "gyro-aided";
+        }
+        std::vector<Vec3> dirs;
+        for (int i = 0; i < logs[k].size(); ++i) {
+          const Vec3 v = A * (logs[k].mag.row(i).transpose() - sf.hard_iron);
+          if (v.allFinite() && v.norm() > 0.0) dirs.push_back(v.normalized());
+        }
+        sf.coverage = DirectionCoverage(dirs);
       }
-      std::vector<Vec3> dirs;
-      for (int i = 0; i < logs[k].size(); ++i) {
-        const Vec3 v = A * (logs[k].mag.row(i).transpose() - sf.hard_iron);
-        if (v.allFinite() && v.norm() > 0.0) dirs.push_back(v.normalized());
+      std::vector<double> before, after;
+      for (int i = s.first; i <= s.last; ++i) {
+        const Vec3 m = raw.mag.row(i).transpose();
+        if (!m.allFinite()) continue;
+        before.push_back(m.norm());
+        after.push_back((A * (m - sf.hard_iron)).norm());
+        seg_norms->push_back(after.back());
       }
-      sf.coverage = DirectionCoverage(dirs);
+      sf.norm_spread_before = RelativeSpread(before);
+      sf.norm_spread_after = RelativeSpread(after);
+      segs->push_back(sf);
     }
-    std::vector<double> before, after;
-    for (int i = s.first; i <= s.last; ++i) {
-      const Vec3 m = raw.mag.row(i).transpose();
-      if (!m.allFinite()) continue;
-      before.push_back(m.norm());
-      after.push_back((A * (m - sf.hard_iron)).norm());
-      seg_norms.push_back(after.back());
-    }
-    sf.norm_spread_before = RelativeSpread(before);
-    sf.norm_spread_after = RelativeSpread(after);
-    out.segments.push_back(sf);
+  };
+  // Candidates for the shared soft iron and rotation: the best-determined segment's fit (or the
+  // single fit, or the identity) and, where the gyro determines it, the detection frame
+  // (GyroAidedFrame, with the field magnitude of the first candidate); the one whose segments
+  // leave the smaller norm spread is kept.
+  std::vector<MagFit> candidates = {out.shared};
+  if (frame_from_gyro) {
+    MagFit g = out.shared;
+    const Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    g.soft_iron = svd.matrixV() * svd.singularValues().asDiagonal() * svd.matrixV().transpose();
+    g.q_imu_mag = QuatFromMatrix(svd.matrixU() * svd.matrixV().transpose());
+    g.warnings.push_back(
+        "hard-iron segments: soft iron and rotation to the IMU from the gyro-aided frame (they "
+        "left the smaller norm spread); the other figures of this fit are the shared fit's");
+    candidates.push_back(g);
   }
+  std::vector<double> seg_norms;
+  double best_spread = std::numeric_limits<double>::infinity();
+  std::string first_refusal;
+  for (size_t c = 0; c < candidates.size(); ++c) {
+    std::vector<HardIronSegmentFit> segs;
+    std::vector<double> norms;
+    try {
+      fit_all(&candidates[c], &segs, &norms);
+    } catch (const Error& e) {
+      if (first_refusal.empty()) first_refusal = e.what();
+      continue;
+    }
+    const double spread = RelativeSpread(norms);
+    if (spread < best_spread) {
+      best_spread = spread;
+      out.segments = segs;
+      seg_norms = norms;
+      out.shared_source =
+          c == 0 ? (shared_from_segment ? "segment " + std::to_string(out.shared_segment) +
+                                              "'s fit (" + MagFitTypeName(out.shared.type) + ")"
+                                        : std::string(single ? "the single fit" : "identity"))
+                 : std::string("the gyro-aided frame");
+      out.shared = candidates[c];
+    }
+  }
+  if (out.segments.empty()) throw Error(first_refusal);
+  const Mat3 A = out.shared.soft_iron;
+  const double F_s = out.shared.field_magnitude > 0.0 ? out.shared.field_magnitude : F0;
   if (!shared_from_segment) {
     // The top-level hard iron: the longest segment's.
     int longest = 0;
@@ -728,6 +919,40 @@ HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias
             "the segments lower the norm spread from " + Fixed(100.0 * out.norm_spread_single, 2) +
             " % (one hard iron) to " + Fixed(100.0 * out.norm_spread_segmented, 2) + " %";
   return out;
+}
+
+}  // namespace
+
+HardIronSegmentation FitHardIronSegments(const ImuLog& raw, const Vec3& gyr_bias,
+                                         const Mat3& gyr_scale, const MagFit* single,
+                                         MagFitType type, const MagFitParams& mag_params,
+                                         const HardIronSegmentParams& p) {
+  io::CheckParams(p, "hard-iron segment params");
+  if (!raw.has_mag() || raw.size() < 2) {
+    HardIronSegmentation out;
+    out.why = "no magnetometer readings";
+    return out;
+  }
+  // Detection in the frame u = R_imu_mag · A · m (IMU frame) the gyro determines (immune to a
+  // hard-iron step), else the single fit's, else the magnetometer's own axes (R = I: BROAD's gyro
+  // and magnetometer are one chip's).
+  Mat3 M =
+      single ? Mat3(QuatToMatrix(single->q_imu_mag) * single->soft_iron) : Mat3(Mat3::Identity());
+  const double rate = 1.0 / raw.MeanDt();
+  const int lag = std::max(1, static_cast<int>(std::lround(p.lag_s * rate)));
+  const int win = std::max(4 * lag, static_cast<int>(std::lround(p.window_s * rate)));
+  const MatX3 gyr = (raw.gyr.rowwise() - gyr_bias.transpose()) * gyr_scale.transpose();
+  Mat3 T;
+  bool from_gyro = false;
+  // Windows of min_segment_s for the frame: long enough to turn about several axes, and a step
+  // spoils only the one it falls in.
+  const int frame_win = std::max(win, static_cast<int>(std::lround(p.min_segment_s * rate)));
+  if (GyroAidedFrame(IntegrateRotations(raw.t, gyr), raw.mag, frame_win, lag,
+                     mag_params.max_condition, &T)) {
+    M = T;
+    from_gyro = true;
+  }
+  return SegmentInFrame(raw, gyr_bias, gyr_scale, single, type, mag_params, p, M, from_gyro);
 }
 
 }  // namespace mimu::calib

@@ -14,14 +14,27 @@
 // c = R_imu_mag · A · b. BROAD's gyro and magnetometer are one chip's axes: R_imu_mag is the
 // identity unless a fit estimated it.
 //
-// Change points: binary segmentation of the per-window estimates. A split is kept when the
-// information-weighted means on its two sides differ by more than their standard errors allow
-// (χ²₃ at a false-alarm probability per log, Bonferroni over the windows), with the windows'
-// standard errors scaled by the ratio of their consecutive differences' scatter to the scatter
-// those errors predict (their own noise, not a constant tuned on any data set), and when the
-// step is larger than a hard iron the norm fit's robust loss would absorb. Each boundary is then
-// placed to the sample by the norm residuals of the two hard irons, and the samples neither
-// explains around it are the transient (the handling while the magnet is attached or removed).
+// Change points: binary segmentation of the per-window estimates. Only windows whose standard
+// errors are below the smallest step of interest take part (at rest a window says nothing). A
+// split is kept when the information-weighted means on its two sides differ by more than their
+// standard errors allow (χ²₃ at a false-alarm probability per log, Bonferroni over the windows),
+// with the windows' standard errors scaled by the ratio of their consecutive differences'
+// scatter to the scatter those errors predict (their own noise and model error, not a constant
+// tuned on any data set), and when the step is larger than a hard iron the norm fit's robust
+// loss would absorb; then undone where the two sides' own offsets do not lower the field norm's
+// spread clearly (a drift of the estimates, not a step). Each boundary is placed to the sample by
+// the norm residuals of the two offsets, and the samples neither explains around it are the
+// transient (the handling while the magnet is attached or removed). Before the first and after
+// the last segment the offset extends as far as it explains the norm; a remaining stretch that
+// another segment's hard iron explains (the sensor at rest before the magnet is attached) gets
+// that hard iron.
+//
+// Per segment: the magnetometer fit of the type asked for where it is determined, the richest
+// (then the longest) shared: its soft iron, R_imu_mag and field magnitude F. Each segment's hard
+// iron then by the identity norm fit on A·m, or where that is refused (coverage) by the sphere fit
+// with the radius F known (mag_sphere.h FitSphereKnownRadius: the earth field is the same with a
+// magnet attached) from the gyro-aided start, or by the gyro-aided estimate itself; a segment
+// none of them determines within max_gyro_aided_std_rel is refused.
 #ifndef MIMU_CALIB_HARD_IRON_SEGMENTS_H_
 #define MIMU_CALIB_HARD_IRON_SEGMENTS_H_
 
@@ -56,7 +69,8 @@ struct HardIronSegmentParams {
   double false_alarm_probability = 1e-3;
   /// Smallest hard-iron step kept, as a fraction of the field magnitude; default 0.02 (the
   /// norm fit's Cauchy scale, MagFitParams::norm_loss_scale): a smaller step moves the norm by
-  /// less than the robust loss already tolerates, so one hard iron serves.
+  /// less than the robust loss already tolerates, so one hard iron serves. Windows whose
+  /// gyro-aided standard error exceeds it take no part in the detection.
   double min_step_rel = 0.02;
   /// Segments shorter than this (s) are not fitted but left to the transient; default 10: a
   /// segment needs turns about several axes to determine its own hard iron.
@@ -66,15 +80,11 @@ struct HardIronSegmentParams {
   /// that is refused the pooled gyro-aided estimate of the whole log); default 0.8: a real
   /// hard-iron step leaves a large spread to one hard iron, a spurious split barely changes it.
   double max_spread_ratio = 0.8;
-  /// A gyro-aided segment estimate is used (where the norm fit is refused) only when its largest
-  /// standard error (scaled like the windows') is below this fraction of the field magnitude;
-  /// default 0.01 (0.5 µT on 50 µT): otherwise the segment is refused.
+  /// Where a segment's norm fit is refused, the known-field sphere fit and then the gyro-aided
+  /// estimate are used only when their largest standard error (the gyro-aided one scaled like the
+  /// windows') is below this fraction of the field magnitude; default 0.01 (0.5 µT on 50 µT):
+  /// otherwise the segment is refused.
   double max_gyro_aided_std_rel = 0.01;
-  /// Windows with a turn about a second axis weaker than this (smallest over largest eigenvalue
-  /// of their normal matrix) do not enter the noise scale; default 1e-3 (see
-  /// kMinOrientedConditioning in mag_sphere.h: about ±4° about each axis).
-  double min_window_conditioning = 1e-3;
-
   template <class V>
   void Visit(V& v) {
     v("lag_s", &lag_s, io::Positive());
@@ -84,17 +94,16 @@ struct HardIronSegmentParams {
     v("min_segment_s", &min_segment_s, io::AtLeast(0.0));
     v("max_spread_ratio", &max_spread_ratio, io::OpenClosed(0.0, 1.0));
     v("max_gyro_aided_std_rel", &max_gyro_aided_std_rel, io::Positive());
-    v("min_window_conditioning", &min_window_conditioning, io::Closed(0.0, 1.0));
   }
 };
 
 /// The gyro-aided linear estimate of c = R_imu_mag · A · b over a set of samples (see above).
 struct GyroAidedHardIron {
-  bool ok = false;              ///< false: fewer than 10 differences or a singular normal matrix
-  Vec3 c = Vec3::Zero();        ///< offset of u = R_imu_mag·A·m, IMU frame, mag unit
+  bool ok = false;        ///< false: fewer than 10 differences or a singular normal matrix
+  Vec3 c = Vec3::Zero();  ///< offset of u = R_imu_mag·A·m, IMU frame, mag unit
   Mat3 information = Mat3::Zero();  ///< inverse covariance of c (white residuals)
-  double conditioning = 0.0;    ///< smallest / largest eigenvalue of the normal matrix
-  double rms_residual = 0.0;    ///< per component
+  double conditioning = 0.0;        ///< smallest / largest eigenvalue of the normal matrix
+  double rms_residual = 0.0;        ///< per component
   int differences = 0;
 };
 
@@ -117,9 +126,9 @@ struct HardIronSegmentation {
   /// true: segments are to be used (the evidence holds); false: one hard iron (`why` says why).
   bool used = false;
   std::string why;
-  int windows = 0;                 ///< windows with a gyro-aided estimate
-  double noise_scale = 1.0;        ///< factor on the windows' standard errors (≥ 1)
-  double threshold = 0.0;          ///< χ²₃ threshold of a split
+  int windows = 0;                     ///< windows with a gyro-aided estimate
+  double noise_scale = 1.0;            ///< factor on the windows' standard errors (≥ 1)
+  double threshold = 0.0;              ///< χ²₃ threshold of a split
   std::vector<double> change_times_s;  ///< refined change points (also when not used)
   std::vector<HardIronSegmentFit> segments;
   /// Transients between segments, [t_start_s, t_end_s] pairs (the top-level hard iron applies).
@@ -129,6 +138,9 @@ struct HardIronSegmentation {
   /// The fit whose soft iron, R_imu_mag and field are shared (the best-determined segment's).
   MagFit shared;
   int shared_segment = -1;  ///< its index in segments; its b is also the top-level hard iron
+  /// Where the shared soft iron and rotation come from: a segment's fit, "the single fit",
+  /// "identity" or "the gyro-aided frame" (whichever leaves the smaller norm spread).
+  std::string shared_source;
 };
 
 /// The gyro-aided estimate over samples [first, last] of `u` (N x 3, IMU frame) with the

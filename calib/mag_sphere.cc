@@ -191,8 +191,8 @@ SphereFit FitSphereKnownRadius(const std::vector<Vec3>& points, double radius, c
   if (!(es.eigenvalues()(0) > 1e-12 * es.eigenvalues()(2))) return fit;
   const double var = ss / std::max(1, fit.kept - 3);
   if (center_std != nullptr) *center_std = (var * H.inverse()).diagonal().cwiseSqrt();
-  fit.ok = fit.kept >= p.min_points &&
-           fit.kept >= p.min_kept_fraction * static_cast<double>(fit.finite);
+  fit.ok =
+      fit.kept >= p.min_points && fit.kept >= p.min_kept_fraction * static_cast<double>(fit.finite);
   return fit;
 }
 

@@ -107,9 +107,9 @@ void Trajectory::Validate(const std::string& source) const {
 Vec3 Calibration::MagHardIronAt(double t) const {
   // Segments are sorted and disjoint (ValidateHardIronSegments): the last starting at or before
   // t is the only one that can contain it.
-  const auto it = std::upper_bound(
-      mag_hard_iron_segments.begin(), mag_hard_iron_segments.end(), t,
-      [](double time, const MagHardIronSegment& s) { return time < s.t_start_s; });
+  const auto it =
+      std::upper_bound(mag_hard_iron_segments.begin(), mag_hard_iron_segments.end(), t,
+                       [](double time, const MagHardIronSegment& s) { return time < s.t_start_s; });
   if (it == mag_hard_iron_segments.begin()) return mag_hard_iron;
   const MagHardIronSegment& s = *std::prev(it);
   return t <= s.t_end_s ? s.hard_iron : mag_hard_iron;

@@ -9,11 +9,11 @@
 // over the segments' readings only (in_seg%: without the transients) and the transients' total
 // duration (s); with one hard iron both spreads are the single fit's over all readings.
 #include <CLI/CLI.hpp>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
-#include <optional>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "calib/gyro_bias.h"
@@ -63,9 +63,9 @@ int main(int argc, char** argv) {
     std::cout << "skipped: no BROAD directory " << dir << "\n";
     return 0;
   }
-  std::printf("%-44s %-9s %8s %8s %8s %7s %8s | %4s %8s %8s %7s  %s\n", "trial", "fit",
-              "before%", "after%", "coverage", "down%", "dip_deg", "segs", "all%", "in_seg%",
-              "trans_s", "segments / why");
+  std::printf("%-44s %-9s %8s %8s %8s %7s %8s | %4s %8s %8s %7s  %s\n", "trial", "fit", "before%",
+              "after%", "coverage", "down%", "dip_deg", "segs", "all%", "in_seg%", "trans_s",
+              "segments / why");
   for (const std::string& path : mimu::eval::ListBroadTrials(dir)) {
     if (!only.empty() && path.find(only) == std::string::npos) continue;
     const mimu::io::BroadTrial trial = mimu::io::ReadBroadMat(path);
@@ -120,9 +120,8 @@ int main(int argc, char** argv) {
       std::string what;
       if (h.used) {
         for (const auto& s : h.segments) {
-          std::snprintf(buf, sizeof(buf), "[%.1f-%.1f s %s %.2f->%.2f%%] ", s.t_start_s,
-                        s.t_end_s, s.method.c_str(), 100 * s.norm_spread_before,
-                        100 * s.norm_spread_after);
+          std::snprintf(buf, sizeof(buf), "[%.1f-%.1f s %s %.2f->%.2f%%] ", s.t_start_s, s.t_end_s,
+                        s.method.c_str(), 100 * s.norm_spread_before, 100 * s.norm_spread_after);
           what += buf;
         }
       } else {
@@ -130,9 +129,8 @@ int main(int argc, char** argv) {
       }
       double transient_s = 0.0;
       for (const auto& t : h.transients) transient_s += t.second - t.first;
-      std::printf("%s | %4zu %8.3f %8.3f %7.1f  %s\n", line.c_str(),
-                  h.used ? h.segments.size() : 0, 100 * spread,
-                  h.used ? 100 * h.norm_spread_segmented : 100 * spread,
+      std::printf("%s | %4zu %8.3f %8.3f %7.1f  %s\n", line.c_str(), h.used ? h.segments.size() : 0,
+                  100 * spread, h.used ? 100 * h.norm_spread_segmented : 100 * spread,
                   h.used ? transient_s : 0.0, what.c_str());
     } catch (const mimu::Error& e) {
       std::printf("%s | refused: %s\n", line.c_str(), e.what());

@@ -128,9 +128,8 @@ Json ToJson(const Calibration& c) {
   if (!c.mag_hard_iron_segments.empty()) {
     Json segs = Json::array();
     for (const MagHardIronSegment& s : c.mag_hard_iron_segments) {
-      segs.push_back({{"t_start_s", s.t_start_s},
-                      {"t_end_s", s.t_end_s},
-                      {"hard_iron", ToJson(s.hard_iron)}});
+      segs.push_back(
+          {{"t_start_s", s.t_start_s}, {"t_end_s", s.t_end_s}, {"hard_iron", ToJson(s.hard_iron)}});
     }
     j["magnetometer"]["hard_iron_segments"] = segs;
   }

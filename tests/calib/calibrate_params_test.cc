@@ -12,9 +12,12 @@ namespace {
 
 TEST(CalibrateParamsTest, EveryKeyRoundTrips) {
   // The coverage minima are bounded by 1/3 (uniform coverage); 1.5x their defaults stays below.
+  // The segments' spread ratio and false-alarm probability are at most 1.
   const io::Json changed = testing::AllLeavesChanged(
-      CalibrateParams(),
-      {{"magnetometer.min_coverage_symmetric", 0.15}, {"magnetometer.min_second_axis", 0.02}});
+      CalibrateParams(), {{"magnetometer.min_coverage_symmetric", 0.15},
+                          {"magnetometer.min_second_axis", 0.02},
+                          {"hard_iron_segments.max_spread_ratio", 0.9},
+                          {"hard_iron_segments.false_alarm_probability", 0.01}});
   testing::ExpectEveryKeyRoundTrips<CalibrateParams>(changed, "calibrate params");
 }
 

@@ -93,20 +93,19 @@ TEST(HardIronSegmentsTest, StepInTheMiddleIsFoundAndEachSegmentRecovered) {
       const Vec3 b_true = s.truth.MagHardIronAt(mid);
       // The soft iron's overall scale is not observable (trace 3): compare A·b, the offset of
       // the calibrated readings, scaled to the truth's A.
-      const double err = (r.calibration.mag_soft_iron * f.hard_iron -
-                          s.truth.mag_soft_iron * b_true)
-                             .norm();
-      std::printf("  segment %zu: t %.1f-%.1f s, %s, |A b - A_true b_true| %.3f (F %.1f), "
-                  "spread %.3f -> %.3f %%\n",
-                  k, f.t_start_s, f.t_end_s, f.method.c_str(), err, F,
-                  100 * f.norm_spread_before, 100 * f.norm_spread_after);
+      const double err =
+          (r.calibration.mag_soft_iron * f.hard_iron - s.truth.mag_soft_iron * b_true).norm();
+      std::printf(
+          "  segment %zu: t %.1f-%.1f s, %s, |A b - A_true b_true| %.3f (F %.1f), "
+          "spread %.3f -> %.3f %%\n",
+          k, f.t_start_s, f.t_end_s, f.method.c_str(), err, F, 100 * f.norm_spread_before,
+          100 * f.norm_spread_after);
       EXPECT_LT(err, 0.01 * F) << "segment " << k;
     }
     // Applied with its segments the calibration brings the norm spread to the clean level.
     const double after = NormSpread(r.calibration.Apply(s.sim.imu).mag);
-    const double clean = NormSpread(s.sim.true_calibration.Apply(
-                                            sim::RunScenario(sim::Scenario::kCalibration, seed).imu)
-                                        .mag);
+    const double clean = NormSpread(
+        s.sim.true_calibration.Apply(sim::RunScenario(sim::Scenario::kCalibration, seed).imu).mag);
     std::printf("  norm spread applied %.3f %% (true calibration on the unstepped log %.3f %%)\n",
                 100 * after, 100 * clean);
     EXPECT_LT(after, 2.0 * clean + 0.002);
@@ -254,10 +253,14 @@ TEST(HardIronSegmentsTest, MalformedSegmentsAreRejected) {
     return io::Json{{"t_start_s", a}, {"t_end_s", b}, {"hard_iron", {1.0, 2.0, 3.0}}};
   };
   ExpectErrorContains(
-      [&] { io::CalibrationFromJson(with(io::Json::array({seg(0, 10), seg(5, 20)})), "c.json"); },
+      [&] {
+        io::CalibrationFromJson(with(io::Json::array({seg(0, 10), seg(5, 20)})), "c.json");
+      },
       {"c.json", "hard_iron_segments", "segment 1", "overlap"});
   ExpectErrorContains(
-      [&] { io::CalibrationFromJson(with(io::Json::array({seg(20, 30), seg(0, 10)})), "c.json"); },
+      [&] {
+        io::CalibrationFromJson(with(io::Json::array({seg(20, 30), seg(0, 10)})), "c.json");
+      },
       {"c.json", "hard_iron_segments", "segment 1", "sorted"});
   ExpectErrorContains(
       [&] { io::CalibrationFromJson(with(io::Json::array({seg(10, 5)})), "c.json"); },
@@ -311,47 +314,60 @@ TEST(HardIronSegmentsTest, CalibJsonListsTheSegments) {
   EXPECT_FALSE(j1["diagnostics"]["hard_iron_segments"]["used"].get<bool>());
 }
 
-/// Norm spread of a BROAD trial calibrated from itself with `mode` (the calibration applied with
-/// its segments to every reading).
-double BroadSpread(const std::string& stem, HardIronSegmentsMode mode, size_t* segments) {
+/// A BROAD trial calibrated from itself (accelerometer off: the trials hold no static poses
+/// in several tilts) with hard-iron segments auto.
+CalibrationResult CalibrateBroad(const std::string& stem) {
   const ImuLog log = io::ReadBroadImu(testing::BroadTrialPath(stem));
   CalibrateOptions o;
-  o.hard_iron_segments = mode;
   o.accelerometer = false;
-  // BROAD trials start at rest; should the gyro bias be refused the magnetometer still is fitted.
-  CalibrationResult r;
-  try {
-    r = CalibrateFromLog(log, o);
-  } catch (const Error&) {
-    o.gyroscope = false;
-    r = CalibrateFromLog(log, o);
-  }
-  *segments = r.calibration.mag_hard_iron_segments.size();
-  return NormSpread(r.calibration.Apply(log).mag);
+  return CalibrateFromLog(log, o);
 }
 
 // Issue 13: on the attached-magnet trials, calibrating from the trial itself brings the norm
 // spread down to the level of the undisturbed trials (1.7–1.9 %, docs/tuning.md; 2.0 % here as
-// the upper end of that level), which one hard iron does not (19.9 % and refused / 6.8 %).
+// the upper end of that level), which one hard iron does not (19.9 %, and refused). The spread
+// is over the segments' readings: the transients (the magnet handled by hand while attached or
+// removed) fit no constant hard iron; they are marked and must stay short (under 10 % of the
+// trial: a few seconds per handling).
 TEST(HardIronSegmentsTest, BroadAttachedMagnetTrialsComeDownToTheUndisturbedLevel) {
-  for (const char* stem : {"33_disturbed_attached_magnet_2cm", "35_disturbed_attached_magnet_4cm"}) {
+  for (const char* stem :
+       {"33_disturbed_attached_magnet_2cm", "35_disturbed_attached_magnet_4cm"}) {
     if (!testing::BroadAvailable(stem)) {
       GTEST_SKIP() << "BROAD trial " << stem << " not found in " << testing::BroadDir()
                    << " (set MIMU_BROAD_DIR)";
     }
-    size_t segs = 0;
-    const double spread = BroadSpread(stem, HardIronSegmentsMode::kAuto, &segs);
-    std::printf("%s: norm spread %.3f %% with %zu segments\n", stem, 100 * spread, segs);
-    EXPECT_GE(segs, 2u) << stem;
-    EXPECT_LT(spread, 0.020) << stem;
+    const ImuLog log = io::ReadBroadImu(testing::BroadTrialPath(stem));
+    const CalibrationResult r = CalibrateBroad(stem);
+    ASSERT_TRUE(r.segments.has_value());
+    const HardIronSegmentation& h = *r.segments;
+    double transient_s = 0.0;
+    for (const auto& t : h.transients) transient_s += t.second - t.first;
+    const double duration = log.t[log.size() - 1] - log.t[0];
+    std::printf(
+        "%s: %s; %zu segments, spread over them %.3f %%, transients %.1f s of %.1f s, "
+        "all readings %.3f %%\n",
+        stem, h.why.c_str(), h.segments.size(), 100 * h.norm_spread_segmented, transient_s,
+        duration, 100 * NormSpread(r.calibration.Apply(log).mag));
+    ASSERT_TRUE(h.used) << stem << ": " << h.why;
+    EXPECT_GE(h.segments.size(), 2u) << stem;
+    EXPECT_LT(h.norm_spread_segmented, 0.020) << stem;
+    EXPECT_LT(transient_s, 0.1 * duration) << stem;
   }
-  // An undisturbed trial keeps one hard iron.
-  const char* clean = "07_undisturbed_fast_rotation_B";
-  if (testing::BroadAvailable(clean)) {
-    size_t segs = 0;
-    BroadSpread(clean, HardIronSegmentsMode::kAuto, &segs);
-    EXPECT_EQ(segs, 0u);
+}
+
+// The undisturbed trials keep one hard iron: 02 fitted as before, 07 refused as before.
+TEST(HardIronSegmentsTest, BroadUndisturbedTrialsKeepOneHardIron) {
+  const char* fitted = "02_undisturbed_slow_rotation_B";
+  const char* refused = "07_undisturbed_fast_rotation_B";
+  if (!testing::BroadAvailable(fitted) || !testing::BroadAvailable(refused)) {
+    GTEST_SKIP() << "BROAD trials 02/07 not found in " << testing::BroadDir()
+                 << " (set MIMU_BROAD_DIR)";
   }
+  const CalibrationResult r = CalibrateBroad(fitted);
+  ASSERT_TRUE(r.segments.has_value());
+  EXPECT_FALSE(r.segments->used) << r.segments->why;
+  EXPECT_TRUE(r.calibration.mag_hard_iron_segments.empty());
+  EXPECT_THROW(CalibrateBroad(refused), Error);
 }
 
 }  // namespace
