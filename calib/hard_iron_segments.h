@@ -4,15 +4,18 @@
 // MagHardIronSegment), the soft iron and R_imu_mag shared.
 //
 // Physics (Troni & Whitcomb 2013, "Adaptive estimation of measurement bias in three-dimensional
-// field sensors with angular-rate sensors", J. Field Robotics 32(4), Eq. 3–5): for a constant
+// field sensors with angular-rate sensors", J. Field Robotics: the field sensor's kinematics,
+// linear in the bias, and its estimation from the angular rate): for a constant
 // earth-frame field h and a constant sensor-frame offset c, u(t) − c = R(t)ᵀ h, hence
 // du/dt = −ω × (u − c). Used here in its exact discrete form over a lag of L samples,
 //   u_{k+L} − ΔR_kᵀ u_k = (I − ΔR_kᵀ) c,   ΔR_k = R_kᵀ R_{k+L} from the gyro alone,
 // which is linear in c; over a window that turns about two or more axes c follows by linear least
-// squares, even where the field directions cover little of the sphere. u = R_imu_mag · A · m_raw
-// (the readings with the shared soft iron, in the IMU frame, where the gyro measures ω), so
-// c = R_imu_mag · A · b. BROAD's gyro and magnetometer are one chip's axes: R_imu_mag is the
-// identity unless a fit estimated it.
+// squares, even where the field directions cover little of the sphere. u = T · m_raw with
+// T = R_imu_mag · A (the gyro measures ω in the IMU frame), c = T · b. T comes from the same
+// equation with an offset per window (linear in T and the offsets; the offsets eliminated, T the
+// smallest eigenvector), which a hard-iron step does not bend, where the log determines it; else
+// the single fit's R_imu_mag · A; else the identity (R_imu_mag = I: BROAD's gyro and
+// magnetometer are one chip's axes).
 //
 // Change points: binary segmentation of the per-window estimates. Only windows whose standard
 // errors are below the smallest step of interest take part (at rest a window says nothing). A
@@ -30,7 +33,8 @@
 // that hard iron.
 //
 // Per segment: the magnetometer fit of the type asked for where it is determined, the richest
-// (then the longest) shared: its soft iron, R_imu_mag and field magnitude F. Each segment's hard
+// (then the longest) shared: its soft iron and R_imu_mag (or those of T, whichever leaves the
+// smaller norm spread over the segments); F is the median of the segments' own. Each segment's hard
 // iron then by the identity norm fit on A·m, or where that is refused (coverage) by the sphere fit
 // with the radius F known (mag_sphere.h FitSphereKnownRadius: the earth field is the same with a
 // magnet attached) from the gyro-aided start, or by the gyro-aided estimate itself; a segment

@@ -108,6 +108,7 @@ io::Json CalibrationResultToJson(const calib::CalibrationResult& r,
                                   {"segments", segs},
                                   {"transients", transients},
                                   {"shared_segment", h.shared_segment},
+                                  {"shared_source", h.shared_source},
                                   {"norm_spread_single", h.norm_spread_single},
                                   {"norm_spread_segmented", h.norm_spread_segmented}};
   }
@@ -168,8 +169,8 @@ std::string CalibrationSummary(const calib::CalibrationResult& r) {
     if (!h.used) {
       os << "hard-iron segments: none (" << h.why << ")\n";
     } else {
-      os << "hard-iron segments: " << h.segments.size() << " (" << h.why
-         << "; soft iron from segment " << h.shared_segment << ")\n";
+      os << "hard-iron segments: " << h.segments.size() << " (" << h.why << "; soft iron from "
+         << h.shared_source << ", top-level hard iron segment " << h.shared_segment << "'s)\n";
       for (size_t k = 0; k < h.segments.size(); ++k) {
         const calib::HardIronSegmentFit& f = h.segments[k];
         os << "  " << k << ": t " << f.t_start_s << " - " << f.t_end_s << " s, hard iron "
