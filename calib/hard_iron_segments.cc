@@ -508,8 +508,20 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
     return out;
   }
   // A sample is explained by a stretch when its relative norm residual is within the norm
-  // fit's robust scale; runs of unexplained samples are joined across gaps shorter than the lag.
-  const double tau = mag_params.norm_loss_scale;
+  // fit's robust scale or three robust standard deviations (1.4826 MAD) of the stretch's own
+  // residuals, whichever is larger (a lab field's inhomogeneity spreads |m| by 1–2 %: BROAD's
+  // undisturbed trials); runs of unexplained samples are joined across gaps shorter than the lag.
+  constexpr double kMadToSigma = 1.4826;
+  constexpr double kExplainedSigmas = 3.0;
+  double tau = mag_params.norm_loss_scale;
+  for (const Stretch& x : st) {
+    std::vector<double> r;
+    for (int i = x.first; i <= x.last; ++i) {
+      const double v = NormResidual(u, i, x.c, x.F);
+      if (std::isfinite(v)) r.push_back(std::abs(v));
+    }
+    if (!r.empty()) tau = std::max(tau, kExplainedSigmas * kMadToSigma * Median(r));
+  }
   auto explained = [&](const Stretch& s, int i) {
     const double r = NormResidual(u, i, s.c, s.F);
     return !std::isfinite(r) || std::abs(r) <= tau;
@@ -593,6 +605,7 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
         ++quiet;
       }
     }
+    if (start <= lag) start = 0;  // a rest shorter than the lag is no transient
     f.first = start;
     if (start > 0) transient_idx.push_back({0, start - 1});
     Stretch& l = st.back();
@@ -605,6 +618,7 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
         ++quiet;
       }
     }
+    if (end >= n - 1 - lag) end = n - 1;
     l.last = end;
     if (end < n - 1) transient_idx.push_back({end + 1, n - 1});
   }
@@ -881,7 +895,8 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
         sf.last = best_b;
         sf.t_start_s = raw.t[best_a];
         sf.t_end_s = raw.t[best_b];
-        sf.method = "as segment " + std::to_string(best_k) + " (norm)";
+        sf.method =
+            "as the segment from t " + Fixed(out.segments[best_k].t_start_s, 2) + " s (norm)";
         sf.norm_fit_refusal.clear();
         std::vector<double> before, after;
         for (int i = best_a; i <= best_b; ++i) {
@@ -901,14 +916,25 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
       }
     }
     transient_idx = rest;
-    const double shared_start = out.segments[static_cast<size_t>(out.shared_segment)].t_start_s;
     std::sort(out.segments.begin(), out.segments.end(),
               [](const HardIronSegmentFit& x, const HardIronSegmentFit& y) {
                 return x.t_start_s < y.t_start_s;
               });
+    // The top-level hard iron (transients, and any sample outside the segments): the one that
+    // holds for the longest time over the segments (the sensor's usual state, e.g. without the
+    // magnet).
+    double longest = -1.0;
     for (size_t k = 0; k < out.segments.size(); ++k) {
-      if (out.segments[k].t_start_s == shared_start) out.shared_segment = static_cast<int>(k);
+      double total = 0.0;
+      for (const HardIronSegmentFit& o : out.segments) {
+        if (o.hard_iron == out.segments[k].hard_iron) total += o.t_end_s - o.t_start_s;
+      }
+      if (total > longest) {
+        longest = total;
+        out.shared_segment = static_cast<int>(k);
+      }
     }
+    out.shared.hard_iron = out.segments[static_cast<size_t>(out.shared_segment)].hard_iron;
     out.transients.clear();
     for (const auto& tr : transient_idx)
       out.transients.push_back({raw.t[tr.first], raw.t[tr.second]});

@@ -139,9 +139,12 @@ struct HardIronSegmentation {
   std::vector<std::pair<double, double>> transients;
   double norm_spread_single = 0.0;     ///< std/mean of |m| with one hard iron, segments' samples
   double norm_spread_segmented = 0.0;  ///< ... with each segment's own hard iron
-  /// The fit whose soft iron, R_imu_mag and field are shared (the best-determined segment's).
+  /// The fit whose soft iron, R_imu_mag and field are shared (see shared_source), with the
+  /// top-level hard iron.
   MagFit shared;
-  int shared_segment = -1;  ///< its index in segments; its b is also the top-level hard iron
+  /// The segment whose hard iron is the top-level one (that holding for the longest time over
+  /// the segments, e.g. the sensor without the magnet).
+  int shared_segment = -1;
   /// Where the shared soft iron and rotation come from: a segment's fit, "the single fit",
   /// "identity" or "the gyro-aided frame" (whichever leaves the smaller norm spread).
   std::string shared_source;

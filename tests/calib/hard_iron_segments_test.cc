@@ -81,6 +81,8 @@ TEST(HardIronSegmentsTest, StepInTheMiddleIsFoundAndEachSegmentRecovered) {
     ASSERT_TRUE(h.used) << h.why;
     ASSERT_EQ(h.change_times_s.size(), 2u);
     const MagHardIronSegment& truth_seg = s.truth.mag_hard_iron_segments[0];
+    std::printf("  change points %.3f s, %.3f s (truth %.3f s, %.3f s)\n", h.change_times_s[0],
+                h.change_times_s[1], truth_seg.t_start_s, truth_seg.t_end_s);
     EXPECT_NEAR(h.change_times_s[0], truth_seg.t_start_s, 1.0);
     EXPECT_NEAR(h.change_times_s[1], truth_seg.t_end_s, 1.0);
     ASSERT_EQ(r.calibration.mag_hard_iron_segments.size(), 3u);
