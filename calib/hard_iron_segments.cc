@@ -8,11 +8,11 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <sstream>
 
 #include "calib/mag_sphere.h"
 #include "core/conventions.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/imu_checks.h"
 #include "core/signal.h"
 
@@ -27,14 +27,6 @@ constexpr double kTrimSigmas = 3.0;
 /// Median of the χ² distribution with 3 degrees of freedom (the scale of the consecutive
 /// differences' statistics under the windows' own standard errors).
 constexpr double kChi2Median3 = 2.365974;
-
-std::string Fixed(double v, int digits) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(digits);
-  os << v;
-  return os.str();
-}
 
 /// Cumulative orientation R_k (IMU frame at sample k to the frame of sample 0) from the gyro,
 /// in the toolkit's sequence convention (core/conventions.h IntegrateGyroStep).
@@ -411,7 +403,8 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
   std::vector<int> splits;
   BinarySegmentation(w, 0, static_cast<int>(w.size()), out.threshold, min_step, &splits);
   if (splits.empty()) {
-    out.why = "no change point of the hard iron (no step of " + Fixed(100.0 * p.min_step_rel, 1) +
+    out.why = "no change point of the hard iron (no step of " +
+              FormatFixed(100.0 * p.min_step_rel, 1) +
               " % of the field beyond its standard errors)";
     return out;
   }
@@ -504,7 +497,7 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
   }
   if (st.size() < 2) {
     out.why = "change points found, but no step lowers the norm spread below " +
-              Fixed(100.0 * p.max_spread_ratio, 0) + " % of one hard iron's";
+              FormatFixed(100.0 * p.max_spread_ratio, 0) + " % of one hard iron's";
     return out;
   }
   // A sample is explained by a stretch when its relative norm residual is within the norm
@@ -635,8 +628,8 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
   for (const auto& tr : transient_idx)
     out.transients.push_back({raw.t[tr.first], raw.t[tr.second]});
   if (kept.size() < 2) {
-    out.why =
-        "change points found, but fewer than two segments last " + Fixed(p.min_segment_s, 1) + " s";
+    out.why = "change points found, but fewer than two segments last " +
+              FormatFixed(p.min_segment_s, 1) + " s";
     return out;
   }
   // The evidence, before any fit: the norm spread over the segments' samples with each
@@ -657,9 +650,9 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
     out.norm_spread_segmented = RelativeSpread(own);
     if (!(out.norm_spread_segmented <= p.max_spread_ratio * out.norm_spread_single)) {
       out.why = "change points found, but the segments' norm spread " +
-                Fixed(100.0 * out.norm_spread_segmented, 2) + " % is not below " +
-                Fixed(100.0 * p.max_spread_ratio, 0) + " % of one hard iron's " +
-                Fixed(100.0 * out.norm_spread_single, 2) + " %";
+                FormatFixed(100.0 * out.norm_spread_segmented, 2) + " % is not below " +
+                FormatFixed(100.0 * p.max_spread_ratio, 0) + " % of one hard iron's " +
+                FormatFixed(100.0 * out.norm_spread_single, 2) + " %";
       return out;
     }
   }
@@ -767,12 +760,12 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
           sf.method = "norm fit, known field (gyro-aided start)";
         } else {
           if (!g.ok || !(std_b.maxCoeff() <= p.max_gyro_aided_std_rel * F_s)) {
-            throw Error("hard-iron segment " + std::to_string(k) + " (t " + Fixed(sf.t_start_s, 2) +
-                        " to " + Fixed(sf.t_end_s, 2) + " s) refused: the norm fit is refused (" +
-                        sf.norm_fit_refusal +
+            throw Error("hard-iron segment " + std::to_string(k) + " (t " +
+                        FormatFixed(sf.t_start_s, 2) + " to " + FormatFixed(sf.t_end_s, 2) +
+                        " s) refused: the norm fit is refused (" + sf.norm_fit_refusal +
                         "), so is the known-field norm fit, and the gyro-aided estimate " +
-                        (g.ok ? "has a standard error of " + Fixed(std_b.maxCoeff(), 3) +
-                                    " (at most " + Fixed(p.max_gyro_aided_std_rel * F_s, 3) +
+                        (g.ok ? "has a standard error of " + FormatFixed(std_b.maxCoeff(), 3) +
+                                    " (at most " + FormatFixed(p.max_gyro_aided_std_rel * F_s, 3) +
                                     " allowed)"
                               : std::string("is singular (rotation about one axis only)")) +
                         "; pass --hard-iron-segments off for one hard iron");
@@ -896,7 +889,7 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
         sf.t_start_s = raw.t[best_a];
         sf.t_end_s = raw.t[best_b];
         sf.method =
-            "as the segment from t " + Fixed(out.segments[best_k].t_start_s, 2) + " s (norm)";
+            "as the segment from t " + FormatFixed(out.segments[best_k].t_start_s, 2) + " s (norm)";
         sf.norm_fit_refusal.clear();
         std::vector<double> before, after;
         for (int i = best_a; i <= best_b; ++i) {
@@ -942,8 +935,9 @@ HardIronSegmentation SegmentInFrame(const ImuLog& raw, const Vec3& gyr_bias, con
   out.norm_spread_segmented = RelativeSpread(seg_norms);
   out.used = true;
   out.why = std::string(single ? "" : "the single fit is refused; ") +
-            "the segments lower the norm spread from " + Fixed(100.0 * out.norm_spread_single, 2) +
-            " % (one hard iron) to " + Fixed(100.0 * out.norm_spread_segmented, 2) + " %";
+            "the segments lower the norm spread from " +
+            FormatFixed(100.0 * out.norm_spread_single, 2) + " % (one hard iron) to " +
+            FormatFixed(100.0 * out.norm_spread_segmented, 2) + " %";
   return out;
 }
 

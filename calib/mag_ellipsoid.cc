@@ -10,11 +10,11 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "calib/mag_sphere.h"
 #include "core/conventions.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/signal.h"
 
 namespace mimu::calib {
@@ -193,14 +193,6 @@ double MinCoverage(MagFitType t, const MagFitParams& p) {
   throw Error(std::string("magnetometer fit '") + MagFitTypeName(t) + "' refused: " + why);
 }
 
-std::string Fixed(double v, int digits) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(digits);
-  os << v;
-  return os.str();
-}
-
 }  // namespace
 
 io::Choices<MagFitType> MagFitTypeChoices() {
@@ -301,8 +293,8 @@ std::vector<Vec3> SelectReadings(const ImuLog& raw, MagFitType type, const MagFi
   fit->second_axis = SecondRotationAxis(raw, p.slow_gyr_max_rad_s);
   if (fit->second_axis < p.min_second_axis) {
     Refuse(type, "rotation about one axis only (second rotation axis carries " +
-                     Fixed(100.0 * fit->second_axis, 2) + " % of the motion, " +
-                     Fixed(100.0 * p.min_second_axis, 2) +
+                     FormatFixed(100.0 * fit->second_axis, 2) + " % of the motion, " +
+                     FormatFixed(100.0 * p.min_second_axis, 2) +
                      " % needed): turn the sensor about a second axis");
   }
   return pts;
@@ -361,8 +353,8 @@ StillSamples SelectWithUp(const ImuLog& raw, const std::vector<Vec3>& up, const 
 }
 
 [[noreturn]] void RefuseCoverage(MagFitType type, double coverage, const MagFitParams& p) {
-  Refuse(type, "direction coverage " + Fixed(coverage, 3) + " is below the " +
-                   Fixed(MinCoverage(type, p), 3) +
+  Refuse(type, "direction coverage " + FormatFixed(coverage, 3) + " is below the " +
+                   FormatFixed(MinCoverage(type, p), 3) +
                    " this fit type needs: turn the sensor through more orientations");
 }
 
@@ -379,8 +371,8 @@ void CheckFullPossible(MagFitType type, const StillSamples& still, const MagFit&
     Refuse(type,
            "the still samples' attitudes are too alike to fix the rotation (gravity "
            "coverage " +
-               Fixed(fit.gravity_coverage, 3) + ", " + Fixed(p.min_gravity_coverage, 3) +
-               " needed): hold it in several tilts");
+               FormatFixed(fit.gravity_coverage, 3) + ", " +
+               FormatFixed(p.min_gravity_coverage, 3) + " needed): hold it in several tilts");
   }
 }
 
@@ -595,18 +587,19 @@ void CheckFinishedFit(MagFitType type, const MagFitParams& p, MagFit* fit) {
   const double need = MinCoverage(type, p);
   if (fit->coverage < need) RefuseCoverage(type, fit->coverage, p);
   if (fit->coverage < p.weak_coverage_factor * need) {
-    fit->warnings.push_back("direction coverage " + Fixed(fit->coverage, 3) +
-                            " is close to the minimum " + Fixed(need, 3) +
+    fit->warnings.push_back("direction coverage " + FormatFixed(fit->coverage, 3) +
+                            " is close to the minimum " + FormatFixed(need, 3) +
                             ": the fit is weakly determined");
   }
   const Eigen::JacobiSVD<Mat3> svd(fit->soft_iron);
   fit->condition = svd.singularValues()(0) / svd.singularValues()(2);
   if (!(fit->condition <= p.max_condition)) {
-    Refuse(type, "the soft iron A is near-singular (condition number " + Fixed(fit->condition, 1) +
-                     ", at most " + Fixed(p.max_condition, 1) + " allowed)");
+    Refuse(type, "the soft iron A is near-singular (condition number " +
+                     FormatFixed(fit->condition, 1) + ", at most " +
+                     FormatFixed(p.max_condition, 1) + " allowed)");
   }
   if (fit->downweighted_fraction > p.max_downweighted_fraction) {
-    fit->warnings.push_back(Fixed(100.0 * fit->downweighted_fraction, 1) +
+    fit->warnings.push_back(FormatFixed(100.0 * fit->downweighted_fraction, 1) +
                             " % of the readings were down-weighted: much of the log may be "
                             "magnetically disturbed");
   }

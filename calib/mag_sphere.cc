@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/conventions.h"
 #include "core/error.h"
@@ -61,6 +62,20 @@ bool GeometricFit(const std::vector<Vec3>& pts, const std::vector<bool>& keep, V
   return true;
 }
 
+/// One trimming round of the sphere fits: keeps the finite readings within the round's
+/// tolerance (p.trim_rel · r, tightening with the round) of the shell |m − c| = r; returns true
+/// when the kept set is unchanged and at least three rounds have run.
+bool TrimToShell(const std::vector<Vec3>& points, const Vec3& c, double r, int round,
+                 const SphereFitParams& p, std::vector<bool>* keep) {
+  const double tol = p.trim_rel * r * TrimmingScale(round);
+  std::vector<bool> next(points.size(), false);
+  for (size_t i = 0; i < points.size(); ++i)
+    next[i] = points[i].allFinite() && std::abs((points[i] - c).norm() - r) <= tol;
+  const bool unchanged = next == *keep && round >= 2;
+  *keep = std::move(next);
+  return unchanged;
+}
+
 }  // namespace
 
 double DirectionCoverage(const std::vector<Vec3>& u) {
@@ -89,12 +104,7 @@ SphereFit FitSphere(const std::vector<Vec3>& points, const SphereFitParams& p) {
   bool converged = false;
   for (int round = 0; round < 12 && !converged; ++round) {
     if (!GeometricFit(points, keep, &c, &r)) return fit;
-    const double tol = p.trim_rel * r * TrimmingScale(round);
-    std::vector<bool> next(points.size(), false);
-    for (size_t i = 0; i < points.size(); ++i)
-      next[i] = points[i].allFinite() && std::abs((points[i] - c).norm() - r) <= tol;
-    converged = next == keep && round >= 2;
-    keep = next;
+    converged = TrimToShell(points, c, r, round, p, &keep);
   }
   // Without convergence the last kept set has not been fitted yet.
   if (!converged && !GeometricFit(points, keep, &c, &r)) return fit;
@@ -163,12 +173,7 @@ SphereFit FitSphereKnownRadius(const std::vector<Vec3>& points, double radius, c
       if (!c.allFinite()) return fit;
       if (step.norm() < 1e-10 * (1.0 + radius)) break;
     }
-    const double tol = p.trim_rel * radius * TrimmingScale(round);
-    std::vector<bool> next(points.size(), false);
-    for (size_t i = 0; i < points.size(); ++i)
-      next[i] = points[i].allFinite() && std::abs((points[i] - c).norm() - radius) <= tol;
-    converged = next == keep && round >= 2;
-    keep = next;
+    converged = TrimToShell(points, c, radius, round, p, &keep);
   }
   std::vector<Vec3> dirs;
   double ss = 0.0;
