@@ -76,6 +76,23 @@ bool TrimToShell(const std::vector<Vec3>& points, const Vec3& c, double r, int r
   return unchanged;
 }
 
+/// Unit directions from the centre `c` of the kept readings, and their summed squared
+/// residuals to the shell |m − c| = r (readings at the centre skipped).
+std::vector<Vec3> ShellDirections(const std::vector<Vec3>& points, const std::vector<bool>& keep,
+                                  const Vec3& c, double r, double* ss) {
+  std::vector<Vec3> dirs;
+  *ss = 0.0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!keep[i]) continue;
+    const Vec3 d = points[i] - c;
+    const double len = d.norm();
+    if (!(len > 0.0)) continue;
+    dirs.push_back(d / len);
+    *ss += (len - r) * (len - r);
+  }
+  return dirs;
+}
+
 }  // namespace
 
 double DirectionCoverage(const std::vector<Vec3>& u) {
@@ -110,16 +127,8 @@ SphereFit FitSphere(const std::vector<Vec3>& points, const SphereFitParams& p) {
   if (!converged && !GeometricFit(points, keep, &c, &r)) return fit;
   // Directions from the centre: readings on one circle (rotation about a single axis) have
   // zero variance along that axis, where the centre is not determined.
-  std::vector<Vec3> dirs;
   double ss = 0.0;
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!keep[i]) continue;
-    const Vec3 d = points[i] - c;
-    const double len = d.norm();
-    if (!(len > 0.0)) continue;
-    dirs.push_back(d / len);
-    ss += (len - r) * (len - r);
-  }
+  const std::vector<Vec3> dirs = ShellDirections(points, keep, c, r, &ss);
   const int kept = static_cast<int>(dirs.size());
   fit.center = c;
   fit.radius = r;
@@ -175,18 +184,10 @@ SphereFit FitSphereKnownRadius(const std::vector<Vec3>& points, double radius, c
     }
     converged = TrimToShell(points, c, radius, round, p, &keep);
   }
-  std::vector<Vec3> dirs;
   double ss = 0.0;
+  const std::vector<Vec3> dirs = ShellDirections(points, keep, c, radius, &ss);
   H.setZero();
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!keep[i]) continue;
-    const Vec3 d = points[i] - c;
-    const double len = d.norm();
-    if (!(len > 0.0)) continue;
-    dirs.push_back(d / len);
-    H += dirs.back() * dirs.back().transpose();
-    ss += (len - radius) * (len - radius);
-  }
+  for (const Vec3& u : dirs) H += u * u.transpose();
   fit.center = c;
   fit.kept = static_cast<int>(dirs.size());
   if (fit.kept == 0) return fit;
