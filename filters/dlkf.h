@@ -1,12 +1,12 @@
 // Dual linear Kalman filter with TRIAD (DLKF; Ligorio & Sabatini 2015 IEEE TBME 62:2033 and
 // 2016 Micromachines 7:43; Fan et al. 2018 Section 2.4.1, Figure 4, Table 1: σ_g = 0.001 rad/s,
-// σ_a = 0.2 g, σ_m = 0.2 a.u.).
+// σ_a = 0.2 g, σ_m = 0.2 a.u.; σ_g read as per sample at the paper's 100 Hz, see DlkfParams).
 //
 // Two 3-state linear KFs in the body frame, one on the gravity (up) vector g^b (unit g) and one
 // on the geomagnetic field h^b (unit |m_ref|, "a.u."). Both vectors are fixed in the earth frame,
 // so the gyro predicts them exactly:
 //   x_k = Φ_k x_{k−1},  Φ_k = Exp(ω_k Δt)^T   (R of the body's rotation over the sample)
-//   Q_k = Δt² σ_g² [x]_× [x]_×^T              (gyro white noise of σ_g rad/s, per sample)
+//   Q_k = Δt² σ_g² [x]_× [x]_×^T              (gyro white noise of σ_g rad/s)
 // External acceleration a^b and magnetic disturbance d^b are first-order Gauss–Markov processes
 // (a_k = c_a a_{k−1} + ε) whose prediction is subtracted from the measurement, the dynamic
 // inclinometer's scheme:
@@ -26,11 +26,15 @@
 
 namespace mimu::filters {
 
-/// The defaults are preset "paper" (Table 1); BroadPreset() is preset "broad". JSON keys: those
-/// of Visit().
+/// The defaults are preset "paper" (Table 1, σ_g per sample); BroadPreset() is preset "broad".
+/// JSON keys: those of Visit().
 struct DlkfParams {
-  /// Gyroscope noise standard deviation σ_g, rad/s per sample (>= 0), default 0.001 (Table 1).
-  double gyr_noise_rad_s = 0.001;
+  /// Gyroscope rate noise σ_g, rad/s (>= 0), default 0.1: Table 1's 0.001 read as the angle
+  /// noise per sample of the paper's 100 Hz log (Q = 0.001² per sample = Δt² · 0.1²). Read as a
+  /// rate (Q = Δt² · 0.001²) the field estimate turns with a time constant of about 45 s, where
+  /// the paper's DLKF adopts a new field "within 10 s" (test D, Fig. 12c) to 5.72° and matches
+  /// IECF in Table 4 (docs/tuning.md, "The paper's tests").
+  double gyr_noise_rad_s = 0.1;
   /// Accelerometer measurement noise σ_a, g (> 0), default 0.2 (Table 1).
   double acc_noise_g = 0.2;
   /// Magnetometer measurement noise σ_m, a.u. = units of |m_ref| (> 0), default 0.2 (Table 1).

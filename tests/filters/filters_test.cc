@@ -223,11 +223,11 @@ TEST_P(NineAxisFilterTest, HeadingFollowsRotatedField) {
   // must settle at yaw_true − 30°, with the inclination unchanged.
   const Quat q_true = QuatFromEulerZyx(10.0 * kDegToRad, 5.0 * kDegToRad, 20.0 * kDegToRad);
   constexpr double kTurnDeg = 30.0;
-  // The Kalman filters with Table 1's σ trust the gyro (σ_g = 0.001 rad/s per sample) far more
-  // than the field (σ_m = 0.2 a.u.): their heading time constant is σ_m/σ_g ≈ 200 s, so after
-  // the initial covariance has shrunk they average the field over minutes. The EKF also moves
-  // part of the turn into its z-bias first.
-  const bool slow = GetParam() == "dlkf" || GetParam() == "ekf";
+  // The EKF with Table 1's σ trusts the gyro (σ_g = 0.001 rad/s) far more than the field
+  // (σ_m = 0.2 a.u.): after the initial covariance has shrunk it averages the field over
+  // minutes, and it moves part of the turn into its z-bias first. (The DLKF's σ_g of 0.1 rad/s
+  // turns it within seconds, filters/dlkf.h.)
+  const bool slow = GetParam() == "ekf";
   const double duration_s = slow ? 600.0 : 120.0;
   const auto log = MakeLog(
       static_cast<int>(duration_s * kRateHz), kRateHz, q_true, [](double) { return Vec3::Zero(); },

@@ -7,6 +7,10 @@
 //   C (Section 4.3): with its magnitude rejection IECF keeps yaw within 1° over 20 min of strong
 //     disturbance (paper: 0.186°), GDA, EKF and DLKF without rejection deviate by more than 10°
 //     (paper: 21.4–21.7°).
+//   D (Section 4.4, Fig. 12c): a small disturbance below every threshold, at rest: GDA, IECF and
+//     DLKF follow the new field within 10 s ("yaw angles diverge to new magnetic field
+//     direction within 10 s"), and all four deviate by more than 5° (paper: 5.67–5.74°, Poor
+//     in Table 5). EKF is not timed: with Table 1's σ it takes about 22 s here.
 //   E (Section 4.5, Table 4): IECF6 (no magnetometer, heading from the clean start) has a lower
 //     yaw RMSE than IECF with the 0.05 a.u. threshold rejection.
 #include <gtest/gtest.h>
@@ -16,6 +20,7 @@
 #include <variant>
 
 #include "eval/metrics.h"
+#include "eval/paper_tests.h"
 #include "filters/filter.h"
 #include "sim/scenario_json.h"
 #include "sim/scenarios.h"
@@ -99,6 +104,26 @@ TEST(PaperTestC, IecfRejectionHoldsYawOthersFollowTheDisturbedField) {
     EXPECT_GT(yaw_dev, 10.0) << method;
   }
 }
+
+class PaperTestD : public ::testing::TestWithParam<uint64_t> {};
+
+TEST_P(PaperTestD, EveryFilterAdoptsTheSmallDisturbance) {
+  const sim::SimOutput sim = eval::SimulatePaperTest("D", GetParam());
+  for (const std::string method : {"gda", "iecf", "dlkf", "ekf"}) {
+    const eval::PaperTestResult r = eval::RunPaperTestMethod(sim, method, {});
+    EXPECT_GT(r.deviation.max_abs_deg[2], 5.0) << method;
+    if (method != "ekf") {
+      EXPECT_LT(r.convergence_s, 10.0) << method;
+    }
+  }
+  // The DLKF with Table 1's σ_g = 0.001 read as a rate noise (Q = Δt² σ_g²) is the slow filter
+  // the paper does not describe: it has not turned 90 % of the way after 10 s.
+  const eval::PaperTestResult slow =
+      eval::RunPaperTestMethod(sim, "dlkf", {{"gyr_noise_rad_s", 0.001}});
+  EXPECT_GT(slow.convergence_s, 10.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, PaperTestD, ::testing::Values(1, 2));
 
 class PaperTestE : public ::testing::TestWithParam<std::tuple<std::string, uint64_t>> {};
 
