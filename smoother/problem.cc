@@ -236,6 +236,24 @@ void BuildProblem(Context* c, ceres::Problem* problem) {
   }
 }
 
+void DeleteProblem(std::unique_ptr<ceres::Problem> problem) {
+  std::vector<ceres::ResidualBlockId> ids;
+  problem->GetResidualBlocks(&ids);
+  std::vector<std::unique_ptr<const ceres::CostFunction>> costs;
+  costs.reserve(ids.size());
+  std::vector<const ceres::LossFunction*> losses;
+  for (ceres::ResidualBlockId id : ids) {
+    costs.emplace_back(problem->GetCostFunctionForResidualBlock(id));
+    const ceres::LossFunction* loss = problem->GetLossFunctionForResidualBlock(id);
+    if (loss != nullptr && (losses.empty() || losses.back() != loss)) losses.push_back(loss);
+  }
+  problem.reset();
+  costs.clear();
+  std::sort(losses.begin(), losses.end());
+  losses.erase(std::unique(losses.begin(), losses.end()), losses.end());
+  for (const ceres::LossFunction* loss : losses) delete loss;
+}
+
 void SolveProblem(int it, Context* c, ceres::Problem* problem) {
   const SolverParams& sp = c->p.solver;
   const bool last_solve = it + 1 == sp.outer_iterations;

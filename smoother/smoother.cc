@@ -54,12 +54,14 @@ SmootherResult SmoothAsGiven(const ImuLog& log_in, const SmootherParams& p, Stag
     }
     ceres::Problem::Options popts;
     popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    popts.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    popts.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     auto problem = std::make_unique<ceres::Problem>(popts);
     internal::BuildProblem(&c, problem.get());
     clock.Add(&times->build_problem);
     internal::SolveProblem(it, &c, problem.get());
     clock.Add(&times->solve);
-    problem.reset();  // its cost and loss functions, counted with the building
+    internal::DeleteProblem(std::move(problem));  // counted with the building
     clock.Add(&times->build_problem);
     if (!c.last.IsSolutionUsable()) break;
     if (it + 1 < p.solver.outer_iterations) {

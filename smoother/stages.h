@@ -20,6 +20,7 @@
 
 #include <ceres/ceres.h>
 
+#include <memory>
 #include <vector>
 
 #include "core/types.h"
@@ -119,6 +120,10 @@ void InitMagnetometer(Context* c);
 double CleanMovingCoverage(const Context& c, int* count = nullptr);
 /// Adds every parameter block and residual of solve `it` on the current state (problem.cc).
 void BuildProblem(Context* c, ceres::Problem* problem);
+/// Destroys a problem built by BuildProblem on Options that do not own the cost and loss
+/// functions, then deletes those (each loss once: they are shared). Ceres' own ownership keeps a
+/// pointer-keyed map of every cost function, whose upkeep grew faster than the log.
+void DeleteProblem(std::unique_ptr<ceres::Problem> problem);
 /// Solves solve `it` of outer_iterations; updates last, initial_cost, iterations,
 /// solve_time_s, and knot_cov after the last solve when asked (problem.cc).
 void SolveProblem(int it, Context* c, ceres::Problem* problem);
