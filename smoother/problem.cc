@@ -236,7 +236,15 @@ void BuildProblem(Context* c, ceres::Problem* problem) {
   }
 }
 
-void DeleteProblem(std::unique_ptr<ceres::Problem> problem) {
+OwnedProblem NewProblem() {
+  ceres::Problem::Options o;
+  o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  o.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  return OwnedProblem(new ceres::Problem(o));
+}
+
+void ProblemDeleter::operator()(ceres::Problem* problem) const {
   std::vector<ceres::ResidualBlockId> ids;
   problem->GetResidualBlocks(&ids);
   std::vector<std::unique_ptr<const ceres::CostFunction>> costs;
@@ -247,7 +255,7 @@ void DeleteProblem(std::unique_ptr<ceres::Problem> problem) {
     const ceres::LossFunction* loss = problem->GetLossFunctionForResidualBlock(id);
     if (loss != nullptr && (losses.empty() || losses.back() != loss)) losses.push_back(loss);
   }
-  problem.reset();
+  delete problem;
   costs.clear();
   std::sort(losses.begin(), losses.end());
   losses.erase(std::unique(losses.begin(), losses.end()), losses.end());

@@ -52,16 +52,12 @@ SmootherResult SmoothAsGiven(const ImuLog& log_in, const SmootherParams& p, Stag
       internal::PreintegrateAll(&c);  // relinearise the gyro at the current bias
       clock.Add(&times->preintegration);
     }
-    ceres::Problem::Options popts;
-    popts.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    popts.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    popts.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    auto problem = std::make_unique<ceres::Problem>(popts);
+    internal::OwnedProblem problem = internal::NewProblem();
     internal::BuildProblem(&c, problem.get());
     clock.Add(&times->build_problem);
     internal::SolveProblem(it, &c, problem.get());
     clock.Add(&times->solve);
-    internal::DeleteProblem(std::move(problem));  // counted with the building
+    problem.reset();  // its cost and loss functions, counted with the building
     clock.Add(&times->build_problem);
     if (!c.last.IsSolutionUsable()) break;
     if (it + 1 < p.solver.outer_iterations) {

@@ -120,10 +120,16 @@ void InitMagnetometer(Context* c);
 double CleanMovingCoverage(const Context& c, int* count = nullptr);
 /// Adds every parameter block and residual of solve `it` on the current state (problem.cc).
 void BuildProblem(Context* c, ceres::Problem* problem);
-/// Destroys a problem built by BuildProblem on Options that do not own the cost and loss
-/// functions, then deletes those (each loss once: they are shared). Ceres' own ownership keeps a
-/// pointer-keyed map of every cost function, whose upkeep grew faster than the log.
-void DeleteProblem(std::unique_ptr<ceres::Problem> problem);
+/// Deletes a problem made by NewProblem, then its cost and loss functions (each loss once:
+/// they are shared).
+struct ProblemDeleter {
+  void operator()(ceres::Problem* problem) const;
+};
+using OwnedProblem = std::unique_ptr<ceres::Problem, ProblemDeleter>;
+/// An empty problem that owns none of its cost functions, losses or manifolds: Ceres' own
+/// ownership keeps a pointer-keyed map of every cost function, whose upkeep grew faster than the
+/// log (docs/tuning.md); the deleter frees them instead.
+OwnedProblem NewProblem();
 /// Solves solve `it` of outer_iterations; updates last, initial_cost, iterations,
 /// solve_time_s, and knot_cov after the last solve when asked (problem.cc).
 void SolveProblem(int it, Context* c, ceres::Problem* problem);
