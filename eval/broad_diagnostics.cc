@@ -39,6 +39,44 @@ void InitialRestError(const Trajectory& est, const Trajectory& ref, const VecX& 
   if (d->rest_samples > 0) d->rest_error_deg /= d->rest_samples;
 }
 
+std::string TiltTable(const std::vector<BroadDiagnosticsRow>& rows) {
+  TextTable tt({"trial", "aligned incl.", "tilt RMS", "slow (1 s mean)", "fast (rest)",
+                "ref vs gyro: 1 sample", "10", "100"});
+  constexpr int kCols = 7;
+  double sum[kCols] = {};
+  int trials = 0;
+  for (const BroadDiagnosticsRow& r : rows) {
+    const BroadDiagnostics& d = r.diagnostics;
+    if (!d.lag.estimated) {
+      std::vector<std::string> row(kCols + 1, "-");
+      row[0] = r.trial;
+      tt.AddRow(row);
+      continue;
+    }
+    const double v[kCols] = {d.at_lag_aligned.inclination_deg,
+                             d.tilt_rms_deg,
+                             d.tilt_slow_rms_deg,
+                             d.tilt_fast_rms_deg,
+                             d.ref_gyro_deg[0],
+                             d.ref_gyro_deg[1],
+                             d.ref_gyro_deg[2]};
+    std::vector<std::string> row = {r.trial};
+    for (int c = 0; c < kCols; ++c) {
+      row.push_back(FormatNumber(v[c], kDeg));
+      sum[c] += v[c];
+    }
+    tt.AddRow(row);
+    ++trials;
+  }
+  if (trials > 0) {
+    tt.AddSeparator();
+    std::vector<std::string> mean = {"mean"};
+    for (double x : sum) mean.push_back(FormatNumber(x / trials, kDeg));
+    tt.AddRow(mean);
+  }
+  return tt.Format();
+}
+
 std::string TimingTable(const std::vector<BroadDiagnosticsRow>& rows) {
   TextTable tt({"trial", "total q_{k-1}", "q_k", "q_{k+1}", "incl. q_{k-1}", "q_k", "q_{k+1}"});
   double sum[2][3] = {{0, 0, 0}, {0, 0, 0}};  // [total, incl.] x [k-1, k, k+1]
@@ -122,6 +160,79 @@ std::string RestTable(const std::vector<BroadDiagnosticsRow>& rows) {
 
 }  // namespace
 
+TiltScales TiltByTimeScale(const Trajectory& est, const Trajectory& ref, const VecX& mask,
+                           double window_s) {
+  CHECK_EQ(est.size(), ref.size());
+  CHECK_EQ(mask.size(), est.size());
+  const int n = est.size();
+  std::vector<Eigen::Vector2d> tilt(n, Eigen::Vector2d::Zero());
+  std::vector<char> ok(n, 0);
+  for (int k = 0; k < n; ++k) {
+    if (mask[k] == 0.0 || ref.q_wxyz.row(k).hasNaN() || est.q_wxyz.row(k).hasNaN()) continue;
+    Quat e = est.q(k) * ref.q(k).conjugate();
+    if (e.w() < 0.0) e.coeffs() = -e.coeffs();
+    tilt[k] = 2.0 * e.vec().head<2>() * kRadToDeg;
+    ok[k] = 1;
+  }
+  // The window's sum and count move with two indices over the sorted timestamps.
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int count = 0, lo = 0, hi = 0;
+  double all2 = 0.0, slow2 = 0.0, fast2 = 0.0;
+  TiltScales r;
+  const double half = 0.5 * window_s;
+  for (int k = 0; k < n; ++k) {
+    for (; hi < n && est.t[hi] <= est.t[k] + half; ++hi) {
+      if (ok[hi]) sum += tilt[hi], ++count;
+    }
+    for (; est.t[lo] < est.t[k] - half; ++lo) {
+      if (ok[lo]) sum -= tilt[lo], --count;
+    }
+    if (!ok[k]) continue;
+    const Eigen::Vector2d slow = sum / count;
+    all2 += tilt[k].squaredNorm();
+    slow2 += slow.squaredNorm();
+    fast2 += (tilt[k] - slow).squaredNorm();
+    ++r.samples;
+  }
+  if (r.samples == 0) return r;
+  r.all_deg = std::sqrt(all2 / r.samples);
+  r.slow_deg = std::sqrt(slow2 / r.samples);
+  r.fast_deg = std::sqrt(fast2 / r.samples);
+  return r;
+}
+
+double ReferenceGyroDisagreement(const ImuLog& imu, const Trajectory& ref, const VecX& mask,
+                                 const MatX3& bias, const Vec3& sensor_rotvec, int m) {
+  CHECK_EQ(ref.size(), imu.size());
+  CHECK_EQ(mask.size(), imu.size());
+  CHECK_GE(m, 1);
+  const int n = imu.size();
+  const bool with_bias = bias.rows() == n;
+  const Quat D = QuatExp(sensor_rotvec);
+  // usable[k]: sample k is in the mask with a finite reference; run[k]: how many usable
+  // samples end at k.
+  std::vector<int> run(n, 0);
+  for (int k = 0; k < n; ++k) {
+    const bool usable = mask[k] != 0.0 && !ref.q_wxyz.row(k).hasNaN();
+    run[k] = usable ? (k > 0 ? run[k - 1] : 0) + 1 : 0;
+  }
+  double sum2 = 0.0;
+  int count = 0;
+  for (int k = 0; k + m < n; ++k) {
+    if (run[k + m] < m + 1) continue;
+    Quat d_gyr = Quat::Identity();
+    for (int j = k + 1; j <= k + m; ++j) {
+      Vec3 w = imu.gyr.row(j).transpose();
+      if (with_bias) w -= bias.row(j).transpose();
+      d_gyr = IntegrateGyroStep(d_gyr, w, imu.t[j] - imu.t[j - 1]);
+    }
+    const Quat d_ref = D * ref.q(k).conjugate() * ref.q(k + m) * D.conjugate();
+    sum2 += QuatLog(d_gyr.conjugate() * d_ref).squaredNorm();
+    ++count;
+  }
+  return count > 0 ? std::sqrt(sum2 / count) * kRadToDeg : 0.0;
+}
+
 Trajectory ShiftedBySamples(const Trajectory& tr, int shift) {
   Trajectory out = tr;
   const int n = tr.size();
@@ -150,6 +261,15 @@ BroadDiagnostics DiagnoseBroadTrial(const io::BroadTrial& trial, const Trajector
     const calib::ConstantRotations m =
         calib::FitConstantRotations(later, trial.reference, movement);
     d.at_lag_aligned = ScoreBroadTrial(trial, m.corrected).all;
+    const TiltScales tilt = TiltByTimeScale(m.corrected, trial.reference, movement);
+    d.tilt_rms_deg = tilt.all_deg;
+    d.tilt_slow_rms_deg = tilt.slow_deg;
+    d.tilt_fast_rms_deg = tilt.fast_deg;
+    const Trajectory ref_at_lag = ReadLater(trial.reference, -d.lag.offset_s);
+    for (int i = 0; i < 3; ++i) {
+      d.ref_gyro_deg[i] = ReferenceGyroDisagreement(trial.imu, ref_at_lag, movement, est.gyr_bias,
+                                                    m.sensor_rotvec, kIncrementSamples[i]);
+    }
     d.earth_deg = m.earth_rotvec * kRadToDeg;
     d.sensor_deg = m.sensor_rotvec * kRadToDeg;
   }
@@ -184,6 +304,13 @@ nlohmann::json BroadDiagnostics::ToJson() const {
     d["read_at_lag_aligned"] = RmseJson(at_lag_aligned);
     d["aligned_earth_rotvec_deg"] = Vec3Json(earth_deg);
     d["aligned_sensor_rotvec_deg"] = Vec3Json(sensor_deg);
+    d["aligned_tilt_rms_deg"] = {{"all", tilt_rms_deg},
+                                 {"slow", tilt_slow_rms_deg},
+                                 {"fast", tilt_fast_rms_deg},
+                                 {"window_s", kTiltSplitWindowS}};
+    nlohmann::json inc = nlohmann::json::object();
+    for (int i = 0; i < 3; ++i) inc[std::to_string(kIncrementSamples[i])] = ref_gyro_deg[i];
+    d["reference_gyro_disagreement_deg"] = inc;
   }
   return d;
 }
@@ -199,6 +326,14 @@ std::string FormatBroadDiagnostics(const std::vector<BroadDiagnosticsRow>& rows)
          "constant earth-frame and sensor-frame rotations that best fit its error removed "
          "(earth tilt, sensor rot. = their angles, deg)\n" +
          LagTable(rows) +
+         "\nAligned tilt by time scale (not a score): the + aligned estimate's tilt error (east, "
+         "north of its earth-frame error rotation), RMS over the movement phase, whole, its "
+         "centred 1 s moving average, and the rest; over a second the gyro integrates "
+         "orientation to hundredths of a degree, so the fast part is reference jitter or tilt "
+         "the gyro did not see; ref vs gyro = RMS angle between the reference's own rotation "
+         "over 1, 10, 100 samples (read at the lag, in the IMU's axes) and the gyro's (bias "
+         "removed), deg: what does not grow with the interval is the reference's jitter\n" +
+         TiltTable(rows) +
          "\nInitial-rest diagnostic (not a score): mean earth-frame error rotation, deg, over the "
          "reference samples before the movement phase\n" +
          RestTable(rows);

@@ -26,6 +26,33 @@ Trajectory ShiftedBySamples(const Trajectory& tr, int shift);
 /// (slerp, core/signal.h ResampleOrientation; NaN beyond the ends, which scoring skips).
 Trajectory ReadLater(const Trajectory& tr, double shift_s);
 
+/// Window of the slow/fast split of the aligned tilt error, s.
+inline constexpr double kTiltSplitWindowS = 1.0;
+
+/// RMS of the tilt error of `est` against `ref` (both on the same timestamps): the east and
+/// north components of the earth-frame error rotation 2·vec(q_est ⊗ q_ref*), deg, over the
+/// samples where `mask` is nonzero and both are finite; whole, its centred moving average over
+/// `window_s` (over the valid samples within ±window_s/2), and the rest.
+struct TiltScales {
+  double all_deg = 0.0, slow_deg = 0.0, fast_deg = 0.0;
+  int samples = 0;
+};
+TiltScales TiltByTimeScale(const Trajectory& est, const Trajectory& ref, const VecX& mask,
+                           double window_s = kTiltSplitWindowS);
+
+/// RMS angle, deg, between the reference's own rotation over m samples in the IMU's axes,
+/// Exp(δ) ⊗ ref_k* ⊗ ref_{k+m} ⊗ Exp(−δ) (δ: the sensor-frame rotation of
+/// calib::FitConstantRotations, ref ≈ Exp(ε) ⊗ q ⊗ Exp(δ)), and the gyro's, the product of
+/// Exp((ω_j − b_j) Δt_j) over j = k+1..k+m (q_k after gyro sample k), over the k whose m + 1
+/// samples are all in `mask` with a finite reference. `ref` is on the IMU's time base (read at
+/// its lag); `bias` is the estimate's gyro bias per sample (empty: zero). A disagreement that
+/// does not grow with m is the reference's jitter (√2 times its RMS per sample when white);
+/// one that grows is a rate error: a gyro scale error, or timing.
+double ReferenceGyroDisagreement(const ImuLog& imu, const Trajectory& ref, const VecX& mask,
+                                 const MatX3& bias, const Vec3& sensor_rotvec, int m);
+/// The increments of BroadDiagnostics::ref_gyro_deg, samples.
+inline constexpr int kIncrementSamples[3] = {1, 10, 100};
+
 /// The diagnostics of one estimate of one trial.
 struct BroadDiagnostics {
   RmseSet early, late;  ///< the estimate read one sample early (q_{k-1}) / late (q_{k+1})
@@ -38,6 +65,14 @@ struct BroadDiagnostics {
   RmseSet at_lag;                 ///< the estimate read the lag later
   RmseSet at_lag_aligned;         ///< ...and with calib::FitConstantRotations' rotations removed
   Vec3 earth_deg = Vec3::Zero(), sensor_deg = Vec3::Zero();  ///< those rotations, deg
+  /// The aligned estimate's tilt error (east and north components of its earth-frame error
+  /// rotation) over the movement phase, split by time scale: RMS of its centred moving average
+  /// over kTiltSplitWindowS (slow) and of the rest (fast), and of the whole, deg. Over a second
+  /// the gyro's integration is accurate to hundredths of a degree, so the fast part is either
+  /// reference jitter or tilt the gyro did not see.
+  double tilt_rms_deg = 0.0, tilt_slow_rms_deg = 0.0, tilt_fast_rms_deg = 0.0;
+  /// ReferenceGyroDisagreement over kIncrementSamples[i] samples, deg.
+  double ref_gyro_deg[3] = {0.0, 0.0, 0.0};
 
   nlohmann::json ToJson() const;
 };
@@ -64,7 +99,8 @@ struct BroadDiagnosticsRow {
 };
 
 /// The three tables with a mean row each, as broad_smoother --diagnostics prints them:
-/// timing (early / as given / late), IMU lag, initial rest, each with its caption.
+/// timing (early / as given / late), IMU lag, the aligned tilt by time scale, initial rest,
+/// each with its caption.
 std::string FormatBroadDiagnostics(const std::vector<BroadDiagnosticsRow>& rows);
 
 }  // namespace mimu::eval

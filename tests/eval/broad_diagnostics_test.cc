@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,85 @@ TEST(BroadDiagnosticsTest, ReadLaterInterpolatesAConstantRate) {
     EXPECT_EQ(later.t[k], tr.t[k]);
   }
   EXPECT_TRUE(later.q_wxyz.row(n - 1).hasNaN());  // beyond the end
+}
+
+TEST(BroadDiagnosticsTest, TiltByTimeScaleSeparatesAnOffsetFromAFastWobble) {
+  // est = Exp(e) ⊗ ref with e = (a + b sin(2π f t), 0, 0) about east, a = 0.2°, b = 0.1°,
+  // f = 5 Hz at 100 Hz over 20 s: the 1 s mean holds a whole number of periods, so the slow
+  // part is a (RMS a), the fast part the sine (RMS b/√2), the whole √(a² + b²/2). A heading
+  // error (about up) must not count. The masked-out first second carries a gross tilt.
+  const Trajectory ref = Tumbling(2001);
+  Trajectory est = ref;
+  VecX mask = VecX::Ones(ref.size());
+  const double a = 0.2 * kDegToRad, b = 0.1 * kDegToRad;
+  for (int k = 0; k < ref.size(); ++k) {
+    const double t = ref.t[k];
+    const double tilt = k < 100 ? 0.5 : a + b * std::sin(2.0 * kPi * 5.0 * t);
+    if (k < 100) mask[k] = 0.0;
+    est.set_q(k, QuatExp(Vec3(tilt, 0.0, 0.03)) * ref.q(k));
+  }
+  const TiltScales s = TiltByTimeScale(est, ref, mask, 1.0);
+  EXPECT_EQ(s.samples, 1901);
+  // The rotation vector (tilt, 0, 0.03) has east component ≈ tilt (the up part couples at
+  // second order: |2 vec| = 2 sin(θ/2), 1e-4 relative here); the window's edges near the
+  // masked stretch see part of a period, hence the tolerance.
+  EXPECT_NEAR(s.slow_deg, 0.2, 0.003);
+  EXPECT_NEAR(s.fast_deg, 0.1 / std::sqrt(2.0), 0.003);
+  EXPECT_NEAR(s.all_deg, std::sqrt(0.2 * 0.2 + 0.1 * 0.1 / 2.0), 0.001);
+}
+
+TEST(BroadDiagnosticsTest, ReferenceGyroDisagreementSeesJitterAndTheSensorRotation) {
+  // A gyro log at 100 Hz and the orientation it integrates to (q_k after gyro sample k): a
+  // reference equal to it disagrees by rounding only. White body-frame jitter Exp(n_k),
+  // n_k ~ N(0, σ² I) per axis, gives ref_k* ref_{k+m} ≈ Exp(−n_k) (q_k* q_{k+m}) Exp(n_{k+m}):
+  // an RMS angle of σ √6 for every m. A reference in axes turned by δ (ref = q ⊗ Exp(δ))
+  // agrees again once δ is passed.
+  const int n = 4000;
+  ImuLog imu;
+  imu.t.resize(n);
+  imu.gyr.resize(n, 3);
+  Trajectory ref;
+  ref.t.resize(n);
+  ref.q_wxyz.resize(n, 4);
+  ref.gyr_bias = MatX3::Zero(n, 3);
+  Quat q = Quat::Identity();
+  for (int k = 0; k < n; ++k) {
+    const double t = 0.01 * k;
+    imu.t[k] = ref.t[k] = t;
+    imu.gyr.row(k) << 1.5 * std::sin(0.9 * t), 0.8 * std::cos(1.7 * t), 2.0;
+    if (k > 0) q = IntegrateGyroStep(q, imu.gyr.row(k).transpose(), 0.01);
+    ref.set_q(k, q);
+  }
+  const VecX mask = VecX::Ones(n);
+  const MatX3 no_bias;
+  for (int m : {1, 10, 100}) {
+    EXPECT_LT(ReferenceGyroDisagreement(imu, ref, mask, no_bias, Vec3::Zero(), m), 1e-9) << m;
+  }
+  // A constant bias b in the log, removed through the bias argument.
+  ImuLog biased = imu;
+  const Vec3 b(0.01, -0.02, 0.005);
+  for (int k = 0; k < n; ++k) biased.gyr.row(k) += b.transpose();
+  const MatX3 bias = b.transpose().replicate(n, 1);
+  EXPECT_LT(ReferenceGyroDisagreement(biased, ref, mask, bias, Vec3::Zero(), 100), 1e-9);
+  EXPECT_GT(ReferenceGyroDisagreement(biased, ref, mask, no_bias, Vec3::Zero(), 100), 1.0);
+
+  const Vec3 delta(0.02, -0.01, 0.03);  // rad
+  Trajectory turned = ref, jittered = ref;
+  std::mt19937 rng(7);
+  const double sigma = 0.1 * kDegToRad;
+  std::normal_distribution<double> noise(0.0, sigma);
+  for (int k = 0; k < n; ++k) {
+    turned.set_q(k, ref.q(k) * QuatExp(delta));
+    jittered.set_q(k, ref.q(k) * QuatExp(Vec3(noise(rng), noise(rng), noise(rng))));
+  }
+  EXPECT_GT(ReferenceGyroDisagreement(imu, turned, mask, no_bias, Vec3::Zero(), 100), 0.5);
+  EXPECT_LT(ReferenceGyroDisagreement(imu, turned, mask, no_bias, delta, 100), 1e-9);
+  const double expected = 0.1 * std::sqrt(6.0);  // deg
+  for (int m : {1, 10, 100}) {
+    EXPECT_NEAR(ReferenceGyroDisagreement(imu, jittered, mask, no_bias, Vec3::Zero(), m), expected,
+                0.03 * expected)
+        << m;
+  }
 }
 
 TEST(BroadDiagnosticsTest, MisalignmentFitRecoversEarthAndSensorRotations) {
