@@ -20,8 +20,10 @@ namespace {
 constexpr double kHeadingGaugeInfo = 1e3;
 /// Lower bound of the estimated field magnitude, relative to the reference.
 constexpr double kMinFieldRel = 1e-6;
-/// Ceres' function tolerance: a step changing the cost by less than this, relative, ends a solve.
-constexpr double kFunctionTolerance = 1e-7;
+/// Ceres' function tolerance (its default): a step changing the cost by less than this,
+/// relative, ends a solve. 1e-7 took 1–6 more iterations per BROAD trial for RMSE changes below
+/// 5e-5° (docs/tuning.md).
+constexpr double kFunctionTolerance = 1e-6;
 /// A rejected step whose predicted decrease is below this many function tolerances (relative to
 /// the cost) ends a solve (StallTerminator).
 constexpr double kStallToleranceFactor = 10.0;

@@ -36,13 +36,15 @@ def test_readme_python_example_matches_cli(tmp_path):
     finally:
         os.chdir(cwd)
     assert out.getvalue() == shown
+    # The example prints 9 decimals: the CLI's process and this one may differ in the last bit
+    # of the trajectory (2e-16 on the excerpt), which reaches the metrics' 16th digit.
     printed = {k: float(v) for k, v in (line.split() for line in shown.splitlines())}
     # The CLI commands of the README, run here, print the same numbers.
     smoothed = tmp_path / "smoothed.csv"
     run_mimu("smooth", "--input", SOURCE_DIR / "data/broad_excerpt/imu.csv", "--out", smoothed)
     metrics = json.loads(run_mimu("score", "--json", "--estimate", smoothed, "--reference",
                                   SOURCE_DIR / "data/broad_excerpt/reference.csv").stdout)
-    assert printed == {k: metrics[k] for k in printed}
+    assert printed == {k: round(metrics[k], 9) for k in printed}
     # ...which are the lines the README shows for them.
     shown_cli = dict(re.findall(r'"(\w+_rmse_deg)": ([-0-9.e]+)', cli))
-    assert {k: float(v) for k, v in shown_cli.items()} == printed
+    assert {k: round(float(v), 9) for k, v in shown_cli.items()} == printed
