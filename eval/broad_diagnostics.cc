@@ -209,8 +209,7 @@ double ReferenceGyroDisagreement(const ImuLog& imu, const Trajectory& ref, const
   const int n = imu.size();
   const bool with_bias = bias.rows() == n;
   const Quat D = QuatExp(sensor_rotvec);
-  // usable[k]: sample k is in the mask with a finite reference; run[k]: how many usable
-  // samples end at k.
+  // run[k]: how many consecutive samples up to k are in the mask with a finite reference.
   std::vector<int> run(n, 0);
   for (int k = 0; k < n; ++k) {
     const bool usable = mask[k] != 0.0 && !ref.q_wxyz.row(k).hasNaN();

@@ -120,8 +120,9 @@ void InitMagnetometer(Context* c);
 double CleanMovingCoverage(const Context& c, int* count = nullptr);
 /// Adds every parameter block and residual of solve `it` on the current state (problem.cc).
 void BuildProblem(Context* c, ceres::Problem* problem);
-/// Deletes a problem made by NewProblem, then its cost and loss functions (each loss once:
-/// they are shared).
+/// Deletes a problem made by NewProblem, then its cost and loss functions: each cost function
+/// once per residual block (BuildProblem makes one per residual), each loss once (they are
+/// shared).
 struct ProblemDeleter {
   void operator()(ceres::Problem* problem) const;
 };
