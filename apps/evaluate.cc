@@ -248,7 +248,8 @@ void RunBroadCommand(const BroadCliOptions& o) {
               << eval::FormatBroadComparison(results.vs_smoother) << "\n"
               << "Reference quality: per trial, Spearman's rho of the filters' total RMSE "
                  "against the optical reference (as given) and against the smoother, and the "
-                 "mean absolute difference of the two RMSEs:\n\n"
+                 "mean absolute difference of the two RMSEs (total; |d| heading and incl.: "
+                 "the same for the heading and inclination RMSEs):\n\n"
               << eval::FormatReferenceQuality(results.quality) << "\n";
     if (o.aligned) {
       std::cout << "The same with the optical reference aligned into the IMU's earth frame by "

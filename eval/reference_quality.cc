@@ -95,7 +95,7 @@ std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunRes
   for (size_t t = 0; t < nt; ++t) {
     ReferenceQualityRow row;
     row.trial = optical[0].trials[t].name;
-    double sum = 0.0;
+    double sum = 0.0, sum_heading = 0.0, sum_inclination = 0.0;
     for (size_t m = 0; m < optical.size(); ++m) {
       const BroadTrialResult& o = optical[m].trials.at(t);
       const BroadTrialResult& s = smoother[m].trials.at(t);
@@ -103,15 +103,20 @@ std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunRes
         throw Error("reference quality: the runs hold different trials");
       }
       if (aligned && !o.aligned) throw Error("reference quality: no aligned scores");
-      const double ro = aligned ? o.aligned->all.total_deg : o.metrics.all.total_deg;
-      const double rs = s.metrics.all.total_deg;
+      const RmseSet& ro = aligned ? o.aligned->all : o.metrics.all;
+      const RmseSet& rs = s.metrics.all;
       row.methods.push_back(optical[m].method);
-      row.rmse_optical.push_back(ro);
-      row.rmse_smoother.push_back(rs);
-      sum += std::abs(ro - rs);
+      row.rmse_optical.push_back(ro.total_deg);
+      row.rmse_smoother.push_back(rs.total_deg);
+      sum += std::abs(ro.total_deg - rs.total_deg);
+      sum_heading += std::abs(ro.heading_deg - rs.heading_deg);
+      sum_inclination += std::abs(ro.inclination_deg - rs.inclination_deg);
     }
+    const double n = static_cast<double>(optical.size());
     row.spearman_rho = SpearmanRho(row.rmse_optical, row.rmse_smoother);
-    row.mean_abs_diff_deg = sum / static_cast<double>(optical.size());
+    row.mean_abs_diff_deg = sum / n;
+    row.mean_abs_diff_heading_deg = sum_heading / n;
+    row.mean_abs_diff_inclination_deg = sum_inclination / n;
     rows.push_back(std::move(row));
   }
   return rows;
@@ -151,16 +156,28 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
                                 const std::string& reference) {
   if (rows.empty()) return TextTable({"trial", "Spearman rho", "mean |d| [deg]"});
   std::vector<std::string> head = {"trial", "Spearman rho", "mean |d| [deg]"};
+  // The heading and inclination parts, when the rows have them (BROAD).
+  const bool parts = std::isfinite(rows[0].mean_abs_diff_heading_deg);
+  if (parts) {
+    head.push_back("|d| heading");
+    head.push_back("|d| incl.");
+  }
   for (const std::string& m : rows[0].methods) {
     head.push_back(m + " " + reference);
     head.push_back(m + " smoother");
   }
   TextTable table(head);
-  double rho = 0.0, diff = 0.0;
+  double rho = 0.0, diff = 0.0, diff_heading = 0.0, diff_inclination = 0.0;
   int n_rho = 0;
   for (const ReferenceQualityRow& r : rows) {
     std::vector<std::string> cells = {r.trial, FormatNumber(r.spearman_rho, 2),
                                       FormatNumber(r.mean_abs_diff_deg, 2)};
+    if (parts) {
+      cells.push_back(FormatNumber(r.mean_abs_diff_heading_deg, 2));
+      cells.push_back(FormatNumber(r.mean_abs_diff_inclination_deg, 2));
+      diff_heading += r.mean_abs_diff_heading_deg;
+      diff_inclination += r.mean_abs_diff_inclination_deg;
+    }
     for (size_t m = 0; m < r.methods.size(); ++m) {
       cells.push_back(FormatNumber(r.rmse_optical[m], 2));
       cells.push_back(FormatNumber(r.rmse_smoother[m], 2));
@@ -175,6 +192,10 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
   table.AddSeparator();
   std::vector<std::string> mean = {"mean", FormatNumber(n_rho > 0 ? rho / n_rho : NAN, 2),
                                    FormatNumber(diff / rows.size(), 2)};
+  if (parts) {
+    mean.push_back(FormatNumber(diff_heading / rows.size(), 2));
+    mean.push_back(FormatNumber(diff_inclination / rows.size(), 2));
+  }
   mean.resize(head.size());
   table.AddRow(mean);
   return table;
@@ -188,10 +209,15 @@ nlohmann::json ToJson(const std::vector<ReferenceQualityRow>& rows) {
       m[r.methods[i]] = {{"total_rmse_optical_deg", r.rmse_optical[i]},
                          {"total_rmse_smoother_deg", r.rmse_smoother[i]}};
     }
-    j.push_back({{"trial", r.trial},
-                 {"spearman_rho", r.spearman_rho},
-                 {"mean_abs_diff_deg", r.mean_abs_diff_deg},
-                 {"methods", m}});
+    nlohmann::json row = {{"trial", r.trial},
+                          {"spearman_rho", r.spearman_rho},
+                          {"mean_abs_diff_deg", r.mean_abs_diff_deg},
+                          {"methods", m}};
+    if (std::isfinite(r.mean_abs_diff_heading_deg)) {
+      row["mean_abs_diff_heading_deg"] = r.mean_abs_diff_heading_deg;
+      row["mean_abs_diff_inclination_deg"] = r.mean_abs_diff_inclination_deg;
+    }
+    j.push_back(std::move(row));
   }
   return j;
 }

@@ -6,6 +6,7 @@
 #ifndef MIMU_EVAL_REFERENCE_QUALITY_H_
 #define MIMU_EVAL_REFERENCE_QUALITY_H_
 
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -50,6 +51,10 @@ struct ReferenceQualityRow {
   std::vector<double> rmse_smoother;  ///< total RMSE against the smoother's estimate, deg
   double spearman_rho = 0.0;          ///< of the two lists
   double mean_abs_diff_deg = 0.0;     ///< mean |rmse_optical − rmse_smoother|
+  /// BROAD rows: the same mean for the heading and the inclination RMSE (BROAD's metrics), deg:
+  /// where the two references disagree. NaN for the paper's tests (scored on roll/pitch/yaw).
+  double mean_abs_diff_heading_deg = std::numeric_limits<double>::quiet_NaN();
+  double mean_abs_diff_inclination_deg = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One row per trial from runs scored against the optical reference (`optical`, aligned
@@ -64,8 +69,9 @@ std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunRes
 /// logs (EvaluatePaperTests with "smoother" among the methods). Empty without the smoother.
 std::vector<ReferenceQualityRow> PaperReferenceQuality(const PaperEvaluation& e);
 
-/// A text table: trial, ρ, mean |Δ| and each method's two RMSEs (columns "<method>
-/// <reference>" and "<method> smoother"); then the means of ρ and |Δ|.
+/// A text table: trial, ρ, mean |Δ| (BROAD rows: and its heading and inclination parts) and
+/// each method's two RMSEs (columns "<method> <reference>" and "<method> smoother"); then the
+/// means of ρ and the |Δ|s.
 std::string FormatReferenceQuality(const std::vector<ReferenceQualityRow>& rows,
                                    const std::string& reference = "optical");
 /// The same as a TextTable (header only when `rows` is empty).

@@ -25,27 +25,40 @@ TEST(SpearmanRhoTest, HandDerivedCases) {
   EXPECT_THROW(SpearmanRho({1, 2}, {1, 2, 3}), Error);
 }
 
-BroadRunResult OneTrialRun(const std::string& method, double total_deg) {
+BroadRunResult OneTrialRun(const std::string& method, double total_deg, double heading_deg = 0.0,
+                           double inclination_deg = 0.0) {
   BroadRunResult r;
   r.method = method;
   BroadTrialResult t;
   t.name = "trial";
   t.metrics.all.total_deg = total_deg;
+  t.metrics.all.heading_deg = heading_deg;
+  t.metrics.all.inclination_deg = inclination_deg;
   r.trials.push_back(t);
   return r;
 }
 
 TEST(CompareReferencesTest, RanksAndDifferencesPerTrial) {
-  const std::vector<BroadRunResult> optical = {OneTrialRun("a", 1.0), OneTrialRun("b", 2.0),
-                                               OneTrialRun("c", 3.0)};
-  const std::vector<BroadRunResult> smoother = {OneTrialRun("a", 1.5), OneTrialRun("b", 1.0),
-                                                OneTrialRun("c", 3.5)};
+  const std::vector<BroadRunResult> optical = {
+      OneTrialRun("a", 1.0, 0.8, 0.5), OneTrialRun("b", 2.0, 1.8, 0.7), OneTrialRun("c", 3.0)};
+  const std::vector<BroadRunResult> smoother = {
+      OneTrialRun("a", 1.5, 1.2, 0.4), OneTrialRun("b", 1.0, 0.9, 0.7), OneTrialRun("c", 3.5)};
   const std::vector<ReferenceQualityRow> rows = CompareReferences(optical, smoother, false);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].trial, "trial");
   // Ranks (1, 2, 3) against (2, 1, 3): 1 − 6 · 2 / 24 = 0.5; |d| = (0.5 + 1 + 0.5) / 3.
   EXPECT_NEAR(rows[0].spearman_rho, 0.5, 1e-12);
   EXPECT_NEAR(rows[0].mean_abs_diff_deg, 2.0 / 3.0, 1e-12);
+  // Heading |d| = (0.4 + 0.9 + 0) / 3, inclination (0.1 + 0 + 0) / 3.
+  EXPECT_NEAR(rows[0].mean_abs_diff_heading_deg, 1.3 / 3.0, 1e-12);
+  EXPECT_NEAR(rows[0].mean_abs_diff_inclination_deg, 0.1 / 3.0, 1e-12);
+  const nlohmann::json j = ToJson(rows);
+  EXPECT_NEAR(j[0]["mean_abs_diff_heading_deg"].get<double>(), 1.3 / 3.0, 1e-12);
+  EXPECT_NEAR(j[0]["mean_abs_diff_inclination_deg"].get<double>(), 0.1 / 3.0, 1e-12);
+  // The table names the two parts, with the mean row.
+  const std::string table = FormatReferenceQuality(rows);
+  EXPECT_NE(table.find("|d| heading"), std::string::npos);
+  EXPECT_NE(table.find("0.43"), std::string::npos);
   EXPECT_THROW(CompareReferences(optical, smoother, true), Error);  // no aligned scores
   EXPECT_THROW(CompareReferences(optical, {OneTrialRun("a", 1.0)}, false), Error);
 }
