@@ -49,13 +49,19 @@ struct SelfCalibrationParams {
   /// accelerometer.bias_prior_sigma is set. Its bias tilts the up direction of the dip residuals
   /// and the estimate by |b_a| / g.
   std::optional<double> acc_bias_prior_sigma = 0.1;
-  /// The calibration tool's fit (`mimu params calibrate` magnetometer.*), with one default
-  /// changed: the symmetric and full types need the diagonal type's coverage (0.08, not 0.12),
-  /// since here the tilt is known at every sample, so the dip residuals constrain A and R_imu_mag
-  /// from every attitude the log passes through, not only from the norm.
+  /// The calibration tool's fit (`mimu params calibrate` magnetometer.*), with the direction
+  /// coverage minimums of every type at 0 (the tool's: 0.05, 0.08, 0.12). The tool's minimums
+  /// protect a calibration meant for other logs; this one serves only the log it comes from,
+  /// which the held-out test has just shown an ellipsoid to explain, and the tilt known at every
+  /// sample lets the dip residuals constrain A and R_imu_mag from every attitude the log passes
+  /// through. Rotation about one axis only (min_second_axis) and a near-singular A
+  /// (max_condition) are still refused. Raw simulated A seeds 3 and 4 (coverage 0.063, 0.022):
+  /// 2.80 → 0.19° and 8.94 → 0.64° (docs/tuning.md).
   calib::MagFitParams fit = [] {
     calib::MagFitParams f;
-    f.min_coverage_symmetric = f.min_coverage_diagonal;
+    f.min_coverage_identity = 0.0;
+    f.min_coverage_diagonal = 0.0;
+    f.min_coverage_symmetric = 0.0;
     return f;
   }();
 

@@ -512,6 +512,26 @@ TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlo
   EXPECT_NE(st.reason.find("too short"), std::string::npos) << st.reason;
 }
 
+TEST(SmootherSimTest, SelfCalibrationOfALowCoverageRawLogStillComesWithinTwoTenthsOfADegree) {
+  // Raw scenario A, seed 3: its rotations cover little of the sphere (direction coverage 0.063,
+  // below the calibration tool's 0.08 for the diagonal and full types, which then kept only a
+  // hard iron: 2.80°). The self-calibration fits the full model on the log's own orientations
+  // (SelfCalibrationParams::fit) and must rate Good within 0.2° of the truly calibrated log
+  // (issue 15, Done when; measured when written: 0.189° against 0.039°).
+  const sim::SimOutput s = sim::RunScenario("A", 3);
+  const SmootherResult r = Smooth(s.imu);
+  const SelfCalibrationReport& sc = r.summary.self_calibration;
+  EXPECT_EQ(sc.decision, "applied") << sc.reason;
+  EXPECT_EQ(sc.fit_type, "full");
+  EXPECT_LT(sc.coverage, 0.08);  // the premise: the tool's minimum would refuse this fit
+  auto worst = [&](const SmootherResult& x) {
+    const eval::RmseSet e = eval::ScoreOrientation(x.trajectory, s.truth).all;
+    return std::max({e.roll_deg, e.pitch_deg, e.yaw_deg});
+  };
+  EXPECT_LT(worst(r), kGoodDeg);
+  EXPECT_LT(worst(r) - worst(Smooth(s.true_calibration.Apply(s.imu))), 0.2);
+}
+
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
   // An uncalibrated offset of 0.44 F throughout plus a magnet for 15 of 80 s: the sphere fit
   // keeps about 83 % of the readings, too few for the automatic switch, but its centre is the
