@@ -82,6 +82,12 @@ const SimRun& Smoothed(const std::string& scenario, uint64_t seed,
 
 double LastTime(const ImuLog& log) { return log.t[log.size() - 1]; }
 
+/// The largest of the roll, pitch and yaw RMSEs of `r` against `truth`, deg (Table 5's headline).
+double WorstRpyDeg(const SmootherResult& r, const Trajectory& truth) {
+  const eval::RmseSet e = eval::ScoreOrientation(r.trajectory, truth).all;
+  return std::max({e.roll_deg, e.pitch_deg, e.yaw_deg});
+}
+
 /// Start of the first planned disturbance episode, s.
 double FirstEventStart(const sim::SimOutput& s) {
   double t = 1e300;
@@ -477,10 +483,7 @@ TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlo
   // the dip residuals pass that tilt into R_imu_mag; 0.1° on top for the fit itself.
   const double tilt_from_acc_bias_deg = tru.acc_bias.norm() / 9.81 * kRadToDeg;
   EXPECT_LT(sc.q_imu_mag->angularDistance(tru.q_imu_mag) * kRadToDeg, tilt_from_acc_bias_deg + 0.1);
-  auto worst = [&](const SmootherResult& x) {
-    const eval::RmseSet e = eval::ScoreOrientation(x.trajectory, s.truth).all;
-    return std::max({e.roll_deg, e.pitch_deg, e.yaw_deg});
-  };
+  auto worst = [&](const SmootherResult& x) { return WorstRpyDeg(x, s.truth); };
   SmootherParams as_given;
   as_given.magnetometer.self_calibration.mode = SelfCalibrationMode::kOff;
   const SmootherResult plain = Smooth(s.imu, as_given);
@@ -524,10 +527,7 @@ TEST(SmootherSimTest, SelfCalibrationOfALowCoverageRawLogStillComesWithinTwoTent
   EXPECT_EQ(sc.decision, "applied") << sc.reason;
   EXPECT_EQ(sc.fit_type, "full");
   EXPECT_LT(sc.coverage, 0.08);  // the premise: the tool's minimum would refuse this fit
-  auto worst = [&](const SmootherResult& x) {
-    const eval::RmseSet e = eval::ScoreOrientation(x.trajectory, s.truth).all;
-    return std::max({e.roll_deg, e.pitch_deg, e.yaw_deg});
-  };
+  auto worst = [&](const SmootherResult& x) { return WorstRpyDeg(x, s.truth); };
   EXPECT_LT(worst(r), kGoodDeg);
   EXPECT_LT(worst(r) - worst(Smooth(s.true_calibration.Apply(s.imu))), 0.2);
 }
