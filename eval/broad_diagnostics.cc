@@ -209,22 +209,24 @@ double ReferenceGyroDisagreement(const ImuLog& imu, const Trajectory& ref, const
   const int n = imu.size();
   const bool with_bias = bias.rows() == n;
   const Quat D = QuatExp(sensor_rotvec);
-  // run[k]: how many consecutive samples up to k are in the mask with a finite reference.
+  // run[k]: how many consecutive samples up to k are in the mask with a finite reference;
+  // g[k]: the gyro integrated from sample 0, so that the gyro's rotation from k to k + m is
+  // g[k]* ⊗ g[k+m].
   std::vector<int> run(n, 0);
+  std::vector<Quat> g(n, Quat::Identity());
   for (int k = 0; k < n; ++k) {
     const bool usable = mask[k] != 0.0 && !ref.q_wxyz.row(k).hasNaN();
     run[k] = usable ? (k > 0 ? run[k - 1] : 0) + 1 : 0;
+    if (k == 0) continue;
+    Vec3 w = imu.gyr.row(k).transpose();
+    if (with_bias) w -= bias.row(k).transpose();
+    g[k] = IntegrateGyroStep(g[k - 1], w, imu.t[k] - imu.t[k - 1]);
   }
   double sum2 = 0.0;
   int count = 0;
   for (int k = 0; k + m < n; ++k) {
     if (run[k + m] < m + 1) continue;
-    Quat d_gyr = Quat::Identity();
-    for (int j = k + 1; j <= k + m; ++j) {
-      Vec3 w = imu.gyr.row(j).transpose();
-      if (with_bias) w -= bias.row(j).transpose();
-      d_gyr = IntegrateGyroStep(d_gyr, w, imu.t[j] - imu.t[j - 1]);
-    }
+    const Quat d_gyr = g[k].conjugate() * g[k + m];
     const Quat d_ref = D * ref.q(k).conjugate() * ref.q(k + m) * D.conjugate();
     sum2 += QuatLog(d_gyr.conjugate() * d_ref).squaredNorm();
     ++count;

@@ -16,6 +16,7 @@
 #ifndef MIMU_EVAL_METRICS_H_
 #define MIMU_EVAL_METRICS_H_
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -47,6 +48,9 @@ struct RmseSet {
   double pitch_deg = 0.0;
   double yaw_deg = 0.0;
   int samples = 0;  ///< samples contributing to these RMSEs
+
+  /// The largest of the roll, pitch and yaw RMSEs, deg (Table 5's headline for A and E).
+  double max_rpy_deg() const { return std::max({roll_deg, pitch_deg, yaw_deg}); }
 };
 
 /// The scores of one estimate against one reference.

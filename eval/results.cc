@@ -203,7 +203,7 @@ std::string ResultsCsv(const PaperEvaluation& e) {
   for (const PaperTestResult& r : e.results) {
     const RmseSet& a = r.accuracy.all;
     const RmseSet& s = r.accuracy_vs_smoother.all;
-    const double vs = r.scored_vs_smoother ? std::max({s.roll_deg, s.pitch_deg, s.yaw_deg}) : NAN;
+    const double vs = r.scored_vs_smoother ? s.max_rpy_deg() : NAN;
     os << r.test << ',' << r.method << ',' << r.seed << ',' << Csv(a.roll_deg) << ','
        << Csv(a.pitch_deg) << ',' << Csv(a.yaw_deg) << ',' << Csv(r.headline_deg) << ','
        << RatingName(r.rating) << ',' << Csv(vs) << ',' << Csv(r.runtime_s) << '\n';

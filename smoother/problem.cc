@@ -251,16 +251,15 @@ void ProblemDeleter::operator()(ceres::Problem* problem) const {
   problem->GetResidualBlocks(&ids);
   std::vector<std::unique_ptr<const ceres::CostFunction>> costs;
   costs.reserve(ids.size());
-  std::vector<const ceres::LossFunction*> losses;
+  std::vector<const ceres::LossFunction*> losses;  // a few, each shared by many residuals
   for (ceres::ResidualBlockId id : ids) {
     costs.emplace_back(problem->GetCostFunctionForResidualBlock(id));
     const ceres::LossFunction* loss = problem->GetLossFunctionForResidualBlock(id);
-    if (loss != nullptr && (losses.empty() || losses.back() != loss)) losses.push_back(loss);
+    if (loss != nullptr && std::find(losses.begin(), losses.end(), loss) == losses.end()) {
+      losses.push_back(loss);
+    }
   }
   delete problem;
-  costs.clear();
-  std::sort(losses.begin(), losses.end());
-  losses.erase(std::unique(losses.begin(), losses.end()), losses.end());
   for (const ceres::LossFunction* loss : losses) delete loss;
 }
 

@@ -84,8 +84,7 @@ double LastTime(const ImuLog& log) { return log.t[log.size() - 1]; }
 
 /// The largest of the roll, pitch and yaw RMSEs of `r` against `truth`, deg (Table 5's headline).
 double WorstRpyDeg(const SmootherResult& r, const Trajectory& truth) {
-  const eval::RmseSet e = eval::ScoreOrientation(r.trajectory, truth).all;
-  return std::max({e.roll_deg, e.pitch_deg, e.yaw_deg});
+  return eval::ScoreOrientation(r.trajectory, truth).all.max_rpy_deg();
 }
 
 /// Start of the first planned disturbance episode, s.
@@ -447,7 +446,7 @@ TEST(SmootherSimTest, ALogThatStartsNextToAMagnetStillRatesGood) {
   EXPECT_GT(r.summary.reference_dominant_directions, 2 * r.summary.reference_start_directions);
   EXPECT_NEAR(r.summary.field_magnitude, c.F, 0.02 * c.F);
   const eval::RmseSet e = eval::ScoreOrientation(r.trajectory, c.sim.truth).all;
-  EXPECT_LT(std::max({e.roll_deg, e.pitch_deg, e.yaw_deg}), kGoodDeg);
+  EXPECT_LT(e.max_rpy_deg(), kGoodDeg);
   // With the start window as the reference (the paper's protocol), for comparison.
   SmootherParams window;
   window.magnetometer.reference.source = ReferenceSource::kWindow;
