@@ -87,6 +87,17 @@ double WorstRpyDeg(const SmootherResult& r, const Trajectory& truth) {
   return eval::ScoreOrientation(r.trajectory, truth).all.max_rpy_deg();
 }
 
+/// Issue 15's target for a raw log smoothed with the defaults (`r` of `s.imu`): the full fit
+/// applied, Good, and within 0.2° of the log calibrated with the simulator's truth.
+void ExpectFullSelfCalibrationWithinTarget(const sim::SimOutput& s, const SmootherResult& r) {
+  const SelfCalibrationReport& sc = r.summary.self_calibration;
+  EXPECT_EQ(sc.decision, "applied") << sc.reason;
+  EXPECT_EQ(sc.fit_type, "full");
+  const double worst = WorstRpyDeg(r, s.truth);
+  EXPECT_LT(worst, kGoodDeg);
+  EXPECT_LT(worst - WorstRpyDeg(Smooth(s.true_calibration.Apply(s.imu)), s.truth), 0.2);
+}
+
 /// Start of the first planned disturbance episode, s.
 double FirstEventStart(const sim::SimOutput& s) {
   double t = 1e300;
@@ -471,9 +482,8 @@ TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlo
   // 0.70° as given and 0.08° with the true calibration.
   const sim::SimOutput s = sim::RunScenario("A", 1);
   const SmootherResult r = Smooth(s.imu);
+  ExpectFullSelfCalibrationWithinTarget(s, r);
   const SelfCalibrationReport& sc = r.summary.self_calibration;
-  EXPECT_EQ(sc.decision, "applied") << sc.reason;
-  EXPECT_EQ(sc.fit_type, "full");
   EXPECT_LT(sc.spread_after, 0.5 * sc.spread_before);
   const Calibration& tru = s.true_calibration;
   EXPECT_LT((sc.hard_iron - tru.mag_hard_iron).norm(), 0.01 * tru.field_magnitude);
@@ -487,11 +497,9 @@ TEST(SmootherSimTest, SelfCalibrationCalibratesARawLogAndLeavesACalibratedOneAlo
   as_given.magnetometer.self_calibration.mode = SelfCalibrationMode::kOff;
   const SmootherResult plain = Smooth(s.imu, as_given);
   EXPECT_EQ(plain.summary.self_calibration.decision, "off");
-  EXPECT_LT(worst(r), kGoodDeg);
   EXPECT_LT(worst(r), worst(plain));
   EXPECT_TRUE(sc.acc_bias_estimated);
   const ImuLog truly_calibrated = tru.Apply(s.imu);
-  EXPECT_LT(worst(r) - worst(Smooth(truly_calibrated)), 0.2);
   std::printf(
       "raw A: self-calibrated %.3f deg, as given %.3f deg, hard iron error %.3f uT, "
       "rotation error %.3f deg\n",
@@ -522,13 +530,9 @@ TEST(SmootherSimTest, SelfCalibrationOfALowCoverageRawLogStillComesWithinTwoTent
   // (issue 15, Done when; measured when written: 0.189° against 0.039°).
   const sim::SimOutput s = sim::RunScenario("A", 3);
   const SmootherResult r = Smooth(s.imu);
-  const SelfCalibrationReport& sc = r.summary.self_calibration;
-  EXPECT_EQ(sc.decision, "applied") << sc.reason;
-  EXPECT_EQ(sc.fit_type, "full");
-  EXPECT_LT(sc.coverage, 0.08);  // the premise: the tool's minimum would refuse this fit
-  auto worst = [&](const SmootherResult& x) { return WorstRpyDeg(x, s.truth); };
-  EXPECT_LT(worst(r), kGoodDeg);
-  EXPECT_LT(worst(r) - worst(Smooth(s.true_calibration.Apply(s.imu))), 0.2);
+  // The premise: the tool's minimum would refuse this fit.
+  EXPECT_LT(r.summary.self_calibration.coverage, 0.08);
+  ExpectFullSelfCalibrationWithinTarget(s, r);
 }
 
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
