@@ -54,7 +54,19 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
   // The spread is taken within each block, about the block's median: a disturbed region that
   // the log stays in for a while changes the magnitude for a whole block, which no calibration
   // is asked to explain.
-  std::vector<double> before, after;
+  // The white noise in the same units as the spread: for Gaussian noise of relative std σ,
+  // median |F/F_block − 1| = 0.674 σ and median |ΔΔF| / F_block = 0.674 √6 σ.
+  std::vector<double> before, after, second_diff;
+  for (const std::vector<Vec3>& blk : blocks) {
+    std::vector<double> F;
+    for (const Vec3& m : blk) F.push_back(m.norm());
+    if (F.size() < 3) continue;
+    const double med = Median(F);
+    for (size_t i = 1; i + 1 < F.size(); ++i) {
+      second_diff.push_back(std::abs(F[i + 1] - 2.0 * F[i] + F[i - 1]) / med);
+    }
+  }
+  report->noise_spread = second_diff.empty() ? 0.0 : Median(second_diff) / std::sqrt(6.0);
   for (int f = 0; f < 2; ++f) {
     Vec3 b;
     Mat3 A;
@@ -80,7 +92,18 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
   }
   report->spread_before = Median(before);
   report->spread_after = Median(after);
-  if (report->spread_after <= p.max_spread_ratio * report->spread_before) return true;
+  // The spread beyond the noise, in quadrature (noise and calibration error add as variances).
+  const double n2 = report->noise_spread * report->noise_spread;
+  const double excess_before2 = report->spread_before * report->spread_before - n2;
+  const double excess_after2 = std::max(0.0, report->spread_after * report->spread_after - n2);
+  if (!(excess_before2 > n2)) {
+    report->decision = "not needed";
+    report->reason =
+        "the magnitude spreads no more than the magnetometer's noise allows: nothing for a "
+        "calibration to explain";
+    return false;
+  }
+  if (std::sqrt(excess_after2) <= p.max_spread_ratio * std::sqrt(excess_before2)) return true;
   report->decision = "not needed";
   report->reason =
       "an ellipsoid fitted on half of the log does not explain the other half's "

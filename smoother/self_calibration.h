@@ -9,7 +9,13 @@
 // for a block does not count) is compared before and after. A calibrated magnetometer's
 // magnitude varies with noise and with the field's own inhomogeneity, which no constant
 // ellipsoid removes; an uncalibrated one's with orientation, which the other fold's ellipsoid
-// predicts. The log counts as uncalibrated when the spread falls to at most max_spread_ratio.
+// predicts. Neither removes the magnetometer's white noise, which is estimated from the
+// magnitude's second differences within each block (median |F_{k+1} − 2F_k + F_{k−1}| / √6 in
+// the same units: a signal that moves little from sample to sample hardly enters them). The log
+// counts as uncalibrated when the spread beyond that noise (in quadrature) falls to at most
+// max_spread_ratio, and as not needing calibration when the spread before is within √2 of the
+// noise (nothing beyond noise to explain). Raw simulated A seed 5, a calibration error about the
+// size of the noise: 0.0053 → 0.0030 at noise 0.0026, a ratio of 0.57 but 0.32 beyond noise.
 //
 // Calibration (only then): a 6-axis smoothing pass gives the tilt at every sample (the
 // heading-only magnetometer never moves roll and pitch, so this is the tilt the final solve
@@ -40,8 +46,9 @@ struct SelfCalibrationParams {
   /// Block length of the two held-out folds, s (default 10: several orientations per block in
   /// hand-held motion, and many blocks per log).
   double block_s = 10.0;
-  /// Uncalibrated when the held-out robust magnitude spread after the other fold's ellipsoid
-  /// is at most this fraction of before (default 0.5: a calibration error explains most of it).
+  /// Uncalibrated when the held-out robust magnitude spread beyond the noise after the other
+  /// fold's ellipsoid is at most this fraction of before (default 0.5: a calibration error
+  /// explains most of it).
   double max_spread_ratio = 0.5;
   /// For a log found uncalibrated, the accelerometer bias is estimated jointly too (in the
   /// 6-axis pass and the smoothing), with this zero-mean prior std, m/s² (default 0.1 ≈ 10 mg,
@@ -85,6 +92,7 @@ struct SelfCalibrationReport {
   std::string reason;
   double spread_before = 0.0;  ///< held-out robust magnitude spread, readings as given
   double spread_after = 0.0;   ///< ... after the other fold's ellipsoid
+  double noise_spread = 0.0;   ///< the part of either that is white noise (second differences)
   std::string fit_type;        ///< calib::MagFitTypeName of the fit applied
   Vec3 hard_iron = Vec3::Zero();
   Mat3 soft_iron = Mat3::Identity();
@@ -104,6 +112,7 @@ struct SelfCalibrationReport {
     v("reason", &reason);
     v("heldout_spread_before", &spread_before);
     v("heldout_spread_after", &spread_after);
+    v("heldout_noise_spread", &noise_spread);
     v("fit_type", &fit_type);
     v("hard_iron", &hard_iron);
     v("soft_iron", &soft_iron);
@@ -119,9 +128,9 @@ struct SelfCalibrationReport {
   }
 };
 
-/// The held-out test alone: sets spread_before, spread_after; returns true when the log looks
-/// uncalibrated, else false with `decision` ("not needed", or "not tested" when the test cannot
-/// be made) and `reason` set.
+/// The held-out test alone: sets spread_before, spread_after, noise_spread; returns true when the
+/// log looks uncalibrated, else false with `decision` ("not needed", or "not tested" when the test
+/// cannot be made) and `reason` set.
 bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
                        SelfCalibrationReport* report);
 

@@ -53,14 +53,15 @@ int main(int argc, char** argv) {
                 .headline_deg;
         std::printf(
             "%-5s %4d  %-26s %10.3f %10.3f %+8.3f %+10.4f  %s / %s (held-out spread %.4f -> "
-            "%.4f)\n",
+            "%.4f, noise %.4f)\n",
             test.c_str(), seed, eval::HeadlineDescription(r.headline).c_str(), r.headline_deg,
             c.headline_deg, r.headline_deg - c.headline_deg, c.headline_deg - cal_off_deg,
             eval::RatingName(r.rating),
             (raw.summary.self_calibration.decision + " " + raw.summary.self_calibration.fit_type +
              " " + raw.summary.self_calibration.reason.substr(0, 90))
                 .c_str(),
-            raw.summary.self_calibration.spread_before, raw.summary.self_calibration.spread_after);
+            raw.summary.self_calibration.spread_before, raw.summary.self_calibration.spread_after,
+            raw.summary.self_calibration.noise_spread);
       }
     }
     std::printf(

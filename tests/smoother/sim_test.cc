@@ -535,6 +535,24 @@ TEST(SmootherSimTest, SelfCalibrationOfALowCoverageRawLogStillComesWithinTwoTent
   ExpectFullSelfCalibrationWithinTarget(s, r);
 }
 
+TEST(SmootherSimTest, SelfCalibrationFindsACalibrationErrorThatSpreadsTheFieldAsLittleAsNoise) {
+  // Raw scenario A, seed 5: it turns so little (direction coverage 0.023) that its calibration
+  // error spreads the held-out magnitude by about as much as the noise does (0.0053 with noise
+  // 0.0026): the ellipsoid's 0.0030 is 0.57 of before, but 0.32 beyond the noise
+  // (self_calibration.h). Found uncalibrated, it rates Good and beats the readings as given
+  // (measured when written: 1.26° against 2.57°; the truly calibrated log 0.02°: this log does
+  // not determine the calibration to issue 15's 0.2°).
+  const sim::SimOutput s = sim::RunScenario("A", 5);
+  const SmootherResult r = Smooth(s.imu);
+  const SelfCalibrationReport& sc = r.summary.self_calibration;
+  EXPECT_EQ(sc.decision, "applied") << sc.reason;
+  EXPECT_GT(sc.spread_after, 0.5 * sc.spread_before);  // the premise: the plain ratio says no
+  EXPECT_LT(WorstRpyDeg(r, s.truth), kGoodDeg);
+  SmootherParams as_given;
+  as_given.magnetometer.self_calibration.mode = SelfCalibrationMode::kOff;
+  EXPECT_LT(WorstRpyDeg(r, s.truth), WorstRpyDeg(Smooth(s.imu, as_given), s.truth));
+}
+
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
   // An uncalibrated offset of 0.44 F throughout plus a magnet for 15 of 80 s: the sphere fit
   // keeps about 83 % of the readings, too few for the automatic switch, but its centre is the
@@ -619,10 +637,14 @@ TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
     Mat3 expected = R * s.true_calibration.mag_soft_iron * R.transpose();
     expected *= 3.0 / expected.trace();
     ASSERT_GT((expected - Mat3::Identity()).cwiseAbs().maxCoeff(), 0.02);  // a real distortion
-    SmootherParams soft;
+    // The joint soft iron alone: with the self-calibration, the readings would be corrected
+    // before the smoothing (below).
+    SmootherParams as_given;
+    as_given.magnetometer.self_calibration.mode = SelfCalibrationMode::kOff;
+    SmootherParams soft = as_given;
     soft.magnetometer.soft_iron.estimate = true;
     const SmootherResult on = Smooth(log, soft);
-    const SmootherResult off = Smooth(log, SmootherParams());
+    const SmootherResult off = Smooth(log, as_given);
     EXPECT_TRUE(on.summary.soft_iron_estimated);
     EXPECT_GT(on.summary.mag_direction_coverage, 0.05);  // test A rotates in all directions
     EXPECT_TRUE(on.summary.hard_iron_estimated);         // implied
@@ -635,6 +657,21 @@ TEST(SmootherSimTest, JointSoftIronRemovesAnUncorrectedEllipsoid) {
     EXPECT_NEAR(m_on.all.pitch_deg, m_off.all.pitch_deg, 0.01) << "seed " << seed;
     EXPECT_FALSE(off.summary.soft_iron_estimated);
     EXPECT_EQ(off.summary.soft_iron, Mat3::Identity());
+    // With the defaults, the held-out test finds the ellipsoid beyond the noise and the
+    // self-calibration removes it (measured when written, seeds 1 and 2: spread 0.0043 /
+    // 0.0051 → 0.0028 at noise 0.0027 / 0.0028, a plain ratio of 0.65 / 0.55; yaw 0.087° both).
+    const SmootherResult by_default = Smooth(log);
+    EXPECT_EQ(by_default.summary.self_calibration.decision, "applied")
+        << by_default.summary.self_calibration.reason;
+    const SelfCalibrationReport& sc = by_default.summary.self_calibration;
+    const double yaw_by_default =
+        eval::ScoreOrientation(by_default.trajectory, s.truth).all.yaw_deg;
+    EXPECT_LT(yaw_by_default, 0.2) << "seed " << seed;
+    std::printf(
+        "seed %d: held-out spread %.4f -> %.4f, noise %.4f; yaw %.3f deg by default, %.3f as "
+        "given, %.3f with the joint soft iron\n",
+        static_cast<int>(seed), sc.spread_before, sc.spread_after, sc.noise_spread, yaw_by_default,
+        m_off.all.yaw_deg, m_on.all.yaw_deg);
   }
 }
 

@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "core/conventions.h"
 #include "core/error.h"
+#include "smoother/self_calibration.h"
 #include "tests/core/expect_error.h"
 #include "tests/smoother/exact_log.h"
 
@@ -279,6 +281,52 @@ TEST(SmootherStagesTest, AutoCoverageSwitchesTheHardIronOnAfterTheFirstSolve) {
     EXPECT_LT(c.mag_coverage, 1.0 / 3.0 + 1e-9);
     EXPECT_EQ(c.hard_iron_on, min_coverage < c.mag_coverage) << min_coverage;
   }
+}
+
+/// Tumbling for 120 s (twelve 10 s blocks of the held-out test) with a hard iron of `b_rel`
+/// field magnitudes along a fixed direction and white noise of `noise_rel` field magnitudes per
+/// axis on the magnetometer.
+ImuLog NoisyTumbling(double b_rel, double noise_rel) {
+  const Vec3 b = b_rel * kFieldUt * Vec3(0.6, -0.48, 0.64);  // |(0.6, −0.48, 0.64)| = 1
+  ExactLog e = Tumbling(120.0, b);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, noise_rel * kFieldUt);
+  for (int k = 0; k < e.log.size(); ++k) {
+    for (int a = 0; a < 3; ++a) e.log.mag(k, a) += noise(rng);
+  }
+  return e.log;
+}
+
+TEST(SelfCalibrationTest, TheNoiseFloorIsTheMagnetometersNoiseAndExplainsACalibratedLog) {
+  // A calibrated magnetometer with 0.4 % noise per axis: its magnitude noise is 0.4 % too (the
+  // radial component), whose median |deviation| is 0.674 × 0.4 % (Gaussian). The held-out
+  // spread is that noise and nothing else, so there is nothing to calibrate.
+  constexpr double kNoise = 0.004;
+  const double expected = 0.6745 * kNoise;
+  SelfCalibrationReport r;
+  EXPECT_FALSE(LooksUncalibrated(NoisyTumbling(0.0, kNoise), SelfCalibrationParams(), &r));
+  EXPECT_NEAR(r.noise_spread, expected, 0.1 * expected);
+  EXPECT_NEAR(r.spread_before, expected, 0.1 * expected);
+  EXPECT_EQ(r.decision, "not needed");
+  EXPECT_NE(r.reason.find("noise"), std::string::npos) << r.reason;
+}
+
+TEST(SelfCalibrationTest, ACalibrationErrorAsSmallAsTheNoiseIsFoundBeyondTheNoise) {
+  // A hard iron of 0.8 % F (magnitude deviation b·u, uniform in ±0.8 %: median 0.4 %) under
+  // 0.4 % noise: the ellipsoid removes the hard iron's part of the spread but not the noise, so
+  // after over before stays above max_spread_ratio, while beyond the noise (raw simulated A
+  // seed 5's case, self_calibration.h) nearly all of the spread is explained.
+  constexpr double kNoise = 0.004;
+  const SelfCalibrationParams p;
+  SelfCalibrationReport r;
+  EXPECT_TRUE(LooksUncalibrated(NoisyTumbling(0.008, kNoise), p, &r));
+  EXPECT_GT(r.spread_after, p.max_spread_ratio * r.spread_before);  // the premise
+  EXPECT_NEAR(r.noise_spread, 0.6745 * kNoise, 0.1 * 0.6745 * kNoise);
+  // Without noise, the same hard iron: found by the plain ratio too, and a zero noise floor.
+  SelfCalibrationReport clean;
+  EXPECT_TRUE(LooksUncalibrated(NoisyTumbling(0.008, 0.0), p, &clean));
+  EXPECT_LT(clean.noise_spread, 1e-3 * clean.spread_before);
+  EXPECT_LT(clean.spread_after, p.max_spread_ratio * clean.spread_before);
 }
 
 }  // namespace
