@@ -6,6 +6,7 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -48,23 +49,60 @@ class StallTerminator : public ceres::IterationCallback {
   }
 };
 
+/// The problem while it is built: parameter blocks and their settings go to Ceres at once,
+/// residual blocks are gathered and added in the same order by Finish(), so the problem's layout
+/// (and every result) is the one of adding them directly. Ceres allocates each residual block's
+/// bookkeeping as it is added; added together, those small allocations lie next to each other
+/// instead of each between its cost function's and the next, and Ceres' passes over them (every
+/// solve's preprocessing and Jacobian layout, each evaluation) stay in fewer cache lines: on 4×
+/// trial 07 build 0.082 → 0.069 s and solve 0.47 → 0.45 s, the 1× run unchanged
+/// (docs/tuning.md).
+class ProblemBuilder {
+ public:
+  ProblemBuilder(int expected_residuals, ceres::Problem* problem) : problem_(problem) {
+    pending_.reserve(expected_residuals);
+  }
+  ceres::Problem& problem() { return *problem_; }
+  template <class... Blocks>
+  void AddResidual(ceres::CostFunction* f, ceres::LossFunction* loss, Blocks*... blocks) {
+    static_assert(sizeof...(Blocks) <= 4, "at most four parameter blocks per residual");
+    pending_.push_back({f, loss, {blocks...}, static_cast<int>(sizeof...(Blocks))});
+  }
+  void Finish() {
+    for (const Pending& r : pending_) {
+      problem_->AddResidualBlock(r.cost, r.loss, r.blocks.data(), r.num_blocks);
+    }
+    pending_.clear();
+  }
+
+ private:
+  struct Pending {
+    ceres::CostFunction* cost;
+    ceres::LossFunction* loss;
+    std::array<double*, 4> blocks;
+    int num_blocks;
+  };
+  ceres::Problem* problem_;
+  std::vector<Pending> pending_;
+};
+
 /// Gyro and accelerometer factors, velocity prior and rest between the knots, and the gyro
 /// bias's prior and random walk.
-void AddInertialFactors(Context* c, ceres::Problem* problem) {
+void AddInertialFactors(Context* c, ProblemBuilder* b) {
   const SmootherParams& p = c->p;
   State& st = c->st;
   const bool estimate_scale = p.gyroscope.scale_prior_sigma.has_value();
   if (estimate_scale) {
-    problem->AddResidualBlock(ScalePrior::Create(1.0 / *p.gyroscope.scale_prior_sigma), nullptr,
-                              st.gyr_scale);
+    // Added here, where its prior was once added directly: the blocks' order is the layout.
+    b->problem().AddParameterBlock(st.gyr_scale, 9);
+    b->AddResidual(ScalePrior::Create(1.0 / *p.gyroscope.scale_prior_sigma), nullptr, st.gyr_scale);
   }
-  problem->AddParameterBlock(st.acc_bias, 3);
+  b->problem().AddParameterBlock(st.acc_bias, 3);
   if (p.accelerometer.bias_prior_sigma) {
-    problem->AddResidualBlock(
-        Vec3Prior::Create(Vec3::Zero(), 1.0 / *p.accelerometer.bias_prior_sigma), nullptr,
-        st.acc_bias);
+    b->AddResidual(Vec3Prior::Create(Vec3::Zero(), 1.0 / *p.accelerometer.bias_prior_sigma),
+                   nullptr, st.acc_bias);
   } else {
-    problem->SetParameterBlockConstant(st.acc_bias);
+    b->problem().SetParameterBlockConstant(st.acc_bias);
   }
   const VelocityPriorParams& vp = p.velocity;
   // One loss for every velocity prior: losses are stateless, and the problem deletes a shared
@@ -75,29 +113,26 @@ void AddInertialFactors(Context* c, ceres::Problem* problem) {
     const KnotInterval& k = c->iv[i];
     double* bias = st.bs(c->knot_bias_seg[i]);
     if (estimate_scale) {
-      problem->AddResidualBlock(GyroScaleFactor::Create(k), nullptr, st.qk(i), st.qk(i + 1), bias,
-                                st.gyr_scale);
+      b->AddResidual(GyroScaleFactor::Create(k), nullptr, st.qk(i), st.qk(i + 1), bias,
+                     st.gyr_scale);
     } else {
-      problem->AddResidualBlock(GyroFactor::Create(k), nullptr, st.qk(i), st.qk(i + 1), bias);
+      b->AddResidual(GyroFactor::Create(k), nullptr, st.qk(i), st.qk(i + 1), bias);
     }
-    problem->AddResidualBlock(VelocityFactor::Create(k), nullptr, st.qk(i), st.vk(i), st.vk(i + 1),
-                              st.acc_bias);
-    problem->AddResidualBlock(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)), vel_loss,
-                              st.vk(i));
+    b->AddResidual(VelocityFactor::Create(k), nullptr, st.qk(i), st.vk(i), st.vk(i + 1),
+                   st.acc_bias);
+    b->AddResidual(VelocityPrior::Create(std::sqrt(vel_info_per_s * k.dt)), vel_loss, st.vk(i));
     bool all_rest = true;
     for (int s = c->knots[i]; s <= c->knots[i + 1] && all_rest; ++s) all_rest = c->rest[s];
     if (all_rest) {
-      problem->AddResidualBlock(RestFactor::Create(1.0 / p.rest.sigma), nullptr, st.qk(i),
-                                st.qk(i + 1));
+      b->AddResidual(RestFactor::Create(1.0 / p.rest.sigma), nullptr, st.qk(i), st.qk(i + 1));
     }
   }
   // Gyro bias: weak prior on the first segment, random walk between segments.
-  problem->AddResidualBlock(
-      Vec3Prior::Create(c->bias_prior_mean, 1.0 / p.gyroscope.bias_prior_sigma), nullptr, st.bs(0));
+  b->AddResidual(Vec3Prior::Create(c->bias_prior_mean, 1.0 / p.gyroscope.bias_prior_sigma), nullptr,
+                 st.bs(0));
   const double rw_sigma = p.gyroscope.bias_random_walk * std::sqrt(p.bias_segment_s);
   for (int g = 0; g + 1 < c->nseg; ++g) {
-    problem->AddResidualBlock(RandomWalkFactor::Create(1.0 / rw_sigma), nullptr, st.bs(g),
-                              st.bs(g + 1));
+    b->AddResidual(RandomWalkFactor::Create(1.0 / rw_sigma), nullptr, st.bs(g), st.bs(g + 1));
   }
 }
 
@@ -124,7 +159,7 @@ class SharedCauchy {
 /// knot's own hard iron (a compensated segment's knots with their segment's: with the global
 /// one, a re-admitted attached magnet pulled yaw to 9–12° on simulated test A).
 void AddFullVector(Context* c, int i, double info, FieldAction action, SharedCauchy* cauchy,
-                   ceres::Problem* problem) {
+                   ProblemBuilder* b) {
   State& st = c->st;
   const bool with_soft = c->soft_iron_on && st.knot_seg[i] < 0;
   ceres::CostFunction* f =
@@ -132,14 +167,14 @@ void AddFullVector(Context* c, int i, double info, FieldAction action, SharedCau
   if (action == FieldAction::kHeadingOnly) f = new HeadingOnlyJacobian(f);
   ceres::LossFunction* loss = cauchy->Get();
   if (with_soft) {
-    problem->AddResidualBlock(f, loss, st.qk(i), st.field, st.hard_iron, st.soft_iron);
+    b->AddResidual(f, loss, st.qk(i), st.field, st.hard_iron, st.soft_iron);
   } else {
-    problem->AddResidualBlock(f, loss, st.qk(i), st.field, st.HardIronAt(i));
+    b->AddResidual(f, loss, st.qk(i), st.field, st.HardIronAt(i));
   }
 }
 
 /// One magnetometer residual per clean knot; returns how many.
-int AddMagFactors(Context* c, ceres::Problem* problem) {
+int AddMagFactors(Context* c, ProblemBuilder* b) {
   const MagnetometerParams& m = c->p.magnetometer;
   State& st = c->st;
   // The magnetometer noise averages over the samples a knot spans.
@@ -150,7 +185,7 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
     if (c->mag_bad[i]) continue;
     ++n_mag;
     if (m.mode == MagMode::kFull) {
-      AddFullVector(c, i, mag_info, FieldAction::kAllAxes, &cauchy, problem);
+      AddFullVector(c, i, mag_info, FieldAction::kAllAxes, &cauchy, b);
       continue;
     }
     // Soft rejection below the threshold: a knot whose field deviates by a fraction s of the
@@ -161,52 +196,50 @@ int AddMagFactors(Context* c, ceres::Problem* problem) {
       // With the joint hard iron, the full field vector against the tilt that gyro and
       // accelerometer give, still wrapped so that it moves only heading: the hard iron and the
       // field (magnitude and dip) see all three components, roll and pitch none.
-      AddFullVector(c, i, mag_info * soft, FieldAction::kHeadingOnly, &cauchy, problem);
+      AddFullVector(c, i, mag_info * soft, FieldAction::kHeadingOnly, &cauchy, b);
       continue;
     }
     const double horiz = c->F_ref * std::cos(c->dip_ref);
-    problem->AddResidualBlock(
+    b->AddResidual(
         new HeadingOnlyJacobian(MagHeadingFactor::Create(c->iv[i], mag_info * horiz * soft)),
         cauchy.Get(), st.qk(i), st.HardIronAt(i));
     if (st.knot_seg[i] >= 0) {
-      problem->AddResidualBlock(MagNormFactor::Create(c->iv[i], mag_info), cauchy.Get(), st.field,
-                                st.HardIronAt(i));
+      b->AddResidual(MagNormFactor::Create(c->iv[i], mag_info), cauchy.Get(), st.field,
+                     st.HardIronAt(i));
     }
   }
   return n_mag;
 }
 
 /// Priors of the magnetometer's calibration blocks, or the blocks held constant.
-void AddMagPriors(Context* c, int n_mag, ceres::Problem* problem) {
+void AddMagPriors(Context* c, int n_mag, ProblemBuilder* b) {
   const MagnetometerParams& m = c->p.magnetometer;
   State& st = c->st;
   const double hi_sigma = m.hard_iron.prior_rel * c->F_ref;
   // Segment hard irons: a weak prior at their least-squares start keeps them regular.
   for (size_t g = 0; 3 * g < st.seg_hi.size(); ++g) {
     double* h = &st.seg_hi[3 * g];
-    problem->AddResidualBlock(Vec3Prior::Create(Vec3(h[0], h[1], h[2]), 1.0 / hi_sigma), nullptr,
-                              h);
+    b->AddResidual(Vec3Prior::Create(Vec3(h[0], h[1], h[2]), 1.0 / hi_sigma), nullptr, h);
   }
   if (c->hard_iron_on && n_mag > 0) {
     // Centred on the sphere-fit start (zero without one), like the segment hard irons.
-    problem->AddResidualBlock(Vec3Prior::Create(c->hard_iron_start, 1.0 / hi_sigma), nullptr,
-                              st.hard_iron);
+    b->AddResidual(Vec3Prior::Create(c->hard_iron_start, 1.0 / hi_sigma), nullptr, st.hard_iron);
   } else {
-    problem->SetParameterBlockConstant(st.hard_iron);
+    b->problem().SetParameterBlockConstant(st.hard_iron);
   }
   if (c->soft_iron_on && n_mag > 0) {
     const Eigen::Matrix<double, 5, 5> info =
         Eigen::Matrix<double, 5, 5>::Identity() / m.soft_iron.prior_sigma;
-    problem->AddResidualBlock(new ceres::NormalPrior(info, Eigen::Matrix<double, 5, 1>::Zero()),
-                              nullptr, st.soft_iron);
+    b->AddResidual(new ceres::NormalPrior(info, Eigen::Matrix<double, 5, 1>::Zero()), nullptr,
+                   st.soft_iron);
   } else {
-    problem->SetParameterBlockConstant(st.soft_iron);
+    b->problem().SetParameterBlockConstant(st.soft_iron);
   }
   const bool field_free = m.mode == MagMode::kFull || (c->hard_iron_on && m.mode != MagMode::kOff);
   if (field_free && n_mag > 0) {
-    problem->SetParameterLowerBound(st.field, 0, kMinFieldRel * c->F_ref);
+    b->problem().SetParameterLowerBound(st.field, 0, kMinFieldRel * c->F_ref);
   } else {
-    problem->SetParameterBlockConstant(st.field);
+    b->problem().SetParameterBlockConstant(st.field);
   }
 }
 
@@ -223,19 +256,22 @@ void BuildProblem(Context* c, ceres::Problem* problem) {
     problem->AddParameterBlock(st.vk(i), 3);
   }
   for (int g = 0; g < c->nseg; ++g) problem->AddParameterBlock(st.bs(g), 3);
-  AddInertialFactors(c, problem);
+  // Residuals per knot interval: gyro, velocity, velocity prior, rest, two magnetometer.
+  ProblemBuilder b(6 * c->ni + c->nseg + 8, problem);
+  AddInertialFactors(c, &b);
   int n_mag = 0;
   if (c->use_mag) {
     problem->AddParameterBlock(st.hard_iron, 3);
     problem->AddParameterBlock(st.soft_iron, 5);
     problem->AddParameterBlock(st.field, 2);
-    n_mag = AddMagFactors(c, problem);
-    AddMagPriors(c, n_mag, problem);
+    n_mag = AddMagFactors(c, &b);
+    AddMagPriors(c, n_mag, &b);
   }
   if (!c->use_mag || n_mag == 0) {
     // 6-axis gauge: pin the heading of the first knot.
-    problem->AddResidualBlock(HeadingGauge::Create(st.Q(0), kHeadingGaugeInfo), nullptr, st.qk(0));
+    b.AddResidual(HeadingGauge::Create(st.Q(0), kHeadingGaugeInfo), nullptr, st.qk(0));
   }
+  b.Finish();
 }
 
 OwnedProblem NewProblem() {
