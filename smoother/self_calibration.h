@@ -57,18 +57,20 @@ struct SelfCalibrationParams {
   /// and the estimate by |b_a| / g.
   std::optional<double> acc_bias_prior_sigma = 0.1;
   /// The calibration tool's fit (`mimu params calibrate` magnetometer.*), with the direction
-  /// coverage minimums of every type at 0 (the tool's: 0.05, 0.08, 0.12). The tool's minimums
-  /// protect a calibration meant for other logs; this one serves only the log it comes from,
-  /// which the held-out test has just shown an ellipsoid to explain, and the tilt known at every
-  /// sample lets the dip residuals constrain A and R_imu_mag from every attitude the log passes
-  /// through. Rotation about one axis only (min_second_axis) and a near-singular A
-  /// (max_condition) are still refused. Raw simulated A seeds 3 and 4 (coverage 0.063, 0.022):
-  /// 2.80 → 0.19° and 8.94 → 0.64° (docs/tuning.md).
+  /// coverage minimums of every type and the full fit's gravity coverage minimum at 0 (the
+  /// tool's: 0.05, 0.08, 0.12 and 0.03). The tool's minimums protect a calibration meant for
+  /// other logs; this one serves only the log it comes from, which the held-out test has just
+  /// shown an ellipsoid to explain, and the tilt known at every sample lets the dip residuals
+  /// constrain A and R_imu_mag from every attitude the log passes through. Rotation about one
+  /// axis only (min_second_axis) and a near-singular A (max_condition) are still refused. Raw
+  /// simulated A seeds 3, 4 and 5 (direction coverage 0.063, 0.022, 0.026; gravity coverage of
+  /// 4 and 5 below 0.03): 2.80 → 0.19°, 8.94 → 0.20°, 2.57 → 0.20° (docs/tuning.md).
   calib::MagFitParams fit = [] {
     calib::MagFitParams f;
     f.min_coverage_identity = 0.0;
     f.min_coverage_diagonal = 0.0;
     f.min_coverage_symmetric = 0.0;
+    f.min_gravity_coverage = 0.0;
     return f;
   }();
 

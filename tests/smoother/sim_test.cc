@@ -536,21 +536,19 @@ TEST(SmootherSimTest, SelfCalibrationOfALowCoverageRawLogStillComesWithinTwoTent
 }
 
 TEST(SmootherSimTest, SelfCalibrationFindsACalibrationErrorThatSpreadsTheFieldAsLittleAsNoise) {
-  // Raw scenario A, seed 5: it turns so little (direction coverage 0.023) that its calibration
+  // Raw scenario A, seed 5: it turns so little (direction coverage 0.026, gravity coverage of
+  // its still samples 0.019, both below the calibration tool's minimums) that its calibration
   // error spreads the held-out magnitude by about as much as the noise does (0.0053 with noise
   // 0.0026): the ellipsoid's 0.0030 is 0.57 of before, but 0.32 beyond the noise
-  // (self_calibration.h). Found uncalibrated, it rates Good and beats the readings as given
-  // (measured when written: 1.26° against 2.57°; the truly calibrated log 0.02°: this log does
-  // not determine the calibration to issue 15's 0.2°).
+  // (self_calibration.h). Found uncalibrated and fitted in full, it must rate Good within 0.2°
+  // of the truly calibrated log (issue 15, Done when; measured when written: 0.203° against
+  // 0.024°, and 2.57° when the test took the plain ratio).
   const sim::SimOutput s = sim::RunScenario("A", 5);
   const SmootherResult r = Smooth(s.imu);
   const SelfCalibrationReport& sc = r.summary.self_calibration;
-  EXPECT_EQ(sc.decision, "applied") << sc.reason;
   EXPECT_GT(sc.spread_after, 0.5 * sc.spread_before);  // the premise: the plain ratio says no
-  EXPECT_LT(WorstRpyDeg(r, s.truth), kGoodDeg);
-  SmootherParams as_given;
-  as_given.magnetometer.self_calibration.mode = SelfCalibrationMode::kOff;
-  EXPECT_LT(WorstRpyDeg(r, s.truth), WorstRpyDeg(Smooth(s.imu, as_given), s.truth));
+  EXPECT_LT(sc.coverage, 0.05);                        // and the tool would refuse every fit
+  ExpectFullSelfCalibrationWithinTarget(s, r);
 }
 
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
