@@ -37,11 +37,12 @@ inline void RefuseOverwritingInput(const std::string& input, const std::string& 
   }
 }
 
-/// Reads an IMU log (io::ReadImuAny) and checks it (core/imu_checks.h): each finding is a
+/// Reads an IMU log (io::ReadImuAny) and checks it and its file (core/imu_checks.h
+/// CheckImuFile): each finding is a
 /// "warning: ..." line on stderr, or, with `strict` (the subcommands' --strict), an error.
 inline ImuLog ReadImuChecked(const std::string& path, bool strict) {
   ImuLog log = io::ReadImuAny(path);
-  const std::vector<std::string> findings = CheckImuLog(log, path);
+  const std::vector<std::string> findings = CheckImuFile(log, path);
   if (strict && !findings.empty()) {
     throw Error(
         findings.front() +

@@ -5,6 +5,8 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/io/broad_mat.h"
+#include "core/io/csv.h"
 #include "core/signal.h"
 
 // Rows in the messages are data rows counted from 1 (the CSV's line after the header is row 1).
@@ -110,6 +112,19 @@ std::vector<std::string> CheckImuLog(const ImuLog& log, const std::string& src,
   CheckSaturation("gyr", log.gyr, src, p, &out);
   CheckSaturation("acc", log.acc, src, p, &out);
   if (log.has_mag()) CheckSaturation("mag", log.mag, src, p, &out);
+  return out;
+}
+
+std::vector<std::string> CheckImuFile(const ImuLog& log, const std::string& path,
+                                      const ImuCheckParams& p) {
+  std::vector<std::string> out;
+  if (!io::IsMatFile(path) && io::EndsWithoutNewline(path)) {
+    out.push_back(path + ": the last line (row " + std::to_string(log.size()) +
+                  ") does not end with a newline: if the file was cut short (an interrupted "
+                  "copy or write), its last values may be cut too");
+  }
+  const std::vector<std::string> more = CheckImuLog(log, path, p);
+  out.insert(out.end(), more.begin(), more.end());
   return out;
 }
 

@@ -9,6 +9,8 @@
 //   magnetometer   a median norm that means gauss, milligauss or nT instead of µT, or far
 //                  from the earth's 22–67 µT
 //   saturation     runs of samples at an axis' extreme value (a flat top)
+//   file end       a CSV whose last line has no newline (CheckImuFile): a file cut short
+//                  reads as valid when the cut falls inside a number
 #ifndef MIMU_CORE_IMU_CHECKS_H_
 #define MIMU_CORE_IMU_CHECKS_H_
 
@@ -40,6 +42,11 @@ struct ImuCheckParams {
 /// The findings for `log` (empty when none), each one line starting with `source`.
 std::vector<std::string> CheckImuLog(const ImuLog& log, const std::string& source,
                                      const ImuCheckParams& p = {});
+
+/// CheckImuLog's findings for a log read from the file `path`, after the file's own: a CSV
+/// (not a .mat) that does not end with a newline (io::EndsWithoutNewline).
+std::vector<std::string> CheckImuFile(const ImuLog& log, const std::string& path,
+                                      const ImuCheckParams& p = {});
 
 /// A stretch of a log between timestamp gaps: samples [begin, end).
 struct LogSegment {

@@ -259,14 +259,16 @@ py::dict ImuToPy(const ImuLog& log) {
 /// `label` becomes the source name in messages (the path when a path is given).
 ImuLog ImuArg(const py::handle& o, const std::string& name, bool strict, std::string* label) {
   ImuLog log;
+  std::vector<std::string> findings;
   if (py::isinstance<py::str>(o)) {
     *label = o.cast<std::string>();
     log = io::ReadImuAny(*label);
+    findings = CheckImuFile(log, *label);
   } else {
     *label = name;
     log = ImuFromDict(o, name);
+    findings = CheckImuLog(log, *label);
   }
-  const std::vector<std::string> findings = CheckImuLog(log, *label);
   if (strict && !findings.empty()) {
     throw Error(
         findings.front() +

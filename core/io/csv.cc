@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -676,6 +677,20 @@ void CreateOutputDirectories(const std::string& dir) {
   StagedOutputs& s = Staged();
   std::lock_guard<std::mutex> lock(s.mutex);
   if (s.open) s.dirs.insert(s.dirs.end(), missing.begin(), missing.end());
+}
+
+bool EndsWithoutNewline(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(path + ": file does not exist");
+  if (!std::filesystem::is_regular_file(path, ec)) return false;  // a pipe is read only once
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
+  in.seekg(0, std::ios::end);
+  if (in.tellg() <= 0) return false;
+  in.seekg(-1, std::ios::end);
+  char last = 0;
+  if (!in.get(last)) throw Error(path + ": read error at its last byte");
+  return last != '\n';
 }
 
 void WriteFileAtomic(const std::string& path, const std::string& content) {

@@ -46,6 +46,12 @@ void WriteTrajectoryCsv(const std::string& path, const Trajectory& traj);
 MocapLog ReadMocapCsv(const std::string& path);
 void WriteMocapCsv(const std::string& path, const MocapLog& log);
 
+/// True when the (readable, non-empty) file at `path` does not end with a newline: its last
+/// line may have been cut short, which reads as valid when the cut falls inside a number
+/// (every CSV writer of the toolkit ends each line with one). Throws mimu::Error when the file
+/// cannot be read.
+bool EndsWithoutNewline(const std::string& path);
+
 /// Writes `content` to `path` atomically (temporary file in the same directory + rename).
 /// While an OutputTransaction is open, the file is staged instead (see below).
 void WriteFileAtomic(const std::string& path, const std::string& content);

@@ -83,3 +83,20 @@ def test_plausibility_findings_are_the_clis(tmp_path, excerpt_imu):
         mimukit.filter(deg, "mahony")
     assert any(str(w.message).startswith("imu") for w in caught)
 
+
+
+def test_a_cut_short_csv_warns_as_in_the_cli(tmp_path):
+    """A CSV whose last line lost its end (and part of its last number) still parses; the
+    binding warns with the CLI's text (core/imu_checks.h CheckImuFile)."""
+    text = (EXCERPT_DIR / "imu.csv").read_text()
+    cut = tmp_path / "cut.csv"
+    cut.write_text(text[:-3])
+    r = run_mimu("filter", "--method", "mahony", "--input", cut, "--out", tmp_path / "o.csv")
+    cli_warnings = [l[len("warning: "):] for l in r.stderr.splitlines()
+                    if l.startswith("warning: ")]
+    assert len(cli_warnings) == 1 and "does not end with a newline" in cli_warnings[0]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        mimukit.filter(str(cut), "mahony")
+    assert [str(w.message) for w in caught if w.category is mimukit.ImuCheckWarning] == \
+        cli_warnings

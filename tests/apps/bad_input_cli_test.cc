@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -271,6 +272,10 @@ void BadInputCliTest::WriteBadFiles() {
   ImuLog gap = log;
   gap.t.tail(gap.size() / 2).array() += 5.0;
   io::WriteImuCsv(Path("imu_gap.csv"), gap);
+  // Cut inside its last number: every line still has its fields.
+  std::ifstream in(Path("imu.csv"));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Write("imu_cut.csv", text.substr(0, text.size() - 3));
 }
 
 TEST_F(BadInputCliTest, ImuCsvRefusedByEveryCommandThatReadsIt) {
@@ -484,6 +489,8 @@ TEST_F(BadInputCliTest, PlausibilityFindingsRefusedUnderStrict) {
       {"imu_mag_gauss.csv", "the magnetometer's median norm is " + median.str() +
                                 ", the earth's field in gauss (multiply by 100)"},
       {"imu_gap.csv", "1 timestamp gap(s) longer than"},
+      {"imu_cut.csv",
+       "the last line (row " + std::to_string(gauss.size()) + ") does not end with a newline"},
   };
   for (const auto& [file, expect] : defects) {
     SCOPED_TRACE(file);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/imu_checks.h"
 #include "tests/core/expect_error.h"
 #include "tests/test_util.h"
 
@@ -404,6 +405,25 @@ TEST_F(CsvTest, LeavingTheTransactionPublishesAndWritesThrough) {
     WriteFileAtomic(dir_ + "/e.txt", "e\n");
   }
   EXPECT_FALSE(std::filesystem::exists(dir_ + "/e.txt"));
+}
+
+TEST_F(CsvTest, ALastLineWithoutNewlineIsTold) {
+  // A log cut short inside its last number ("9.80" → "9.8") still parses; only the missing
+  // line end tells (core/imu_checks.h CheckImuFile turns it into a finding).
+  const std::string whole = std::string(kImuHeader) + "0.0,0,0,0,0,0,9.81\n0.01,0,0,0,0,0,9.80\n";
+  const std::string cut_path = WriteText(dir_, "cut.csv", whole.substr(0, whole.size() - 2));
+  const std::string whole_path = WriteText(dir_, "whole.csv", whole);
+  EXPECT_EQ(ReadImuCsv(cut_path).acc(1, 2), 9.8);  // the premise: it reads as valid
+  EXPECT_TRUE(EndsWithoutNewline(cut_path));
+  EXPECT_FALSE(EndsWithoutNewline(whole_path));
+  const std::vector<std::string> findings = CheckImuFile(ReadImuCsv(cut_path), cut_path);
+  ASSERT_EQ(findings.size(), 1u);
+  EXPECT_NE(findings[0].find(cut_path + ": the last line (row 2) does not end with a newline"),
+            std::string::npos)
+      << findings[0];
+  EXPECT_TRUE(CheckImuFile(ReadImuCsv(whole_path), whole_path).empty());
+  ExpectErrorContains([&] { EndsWithoutNewline(dir_ + "/missing.csv"); },
+                      {"missing.csv", "does not exist"});
 }
 
 TEST_F(CsvTest, LargeFileRoundTrips) {
