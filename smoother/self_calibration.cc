@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "calib/gyro_bias.h"
+#include "core/error.h"
+#include "core/format.h"
 #include "core/signal.h"
 
 namespace mimu::smoother {
@@ -109,6 +112,52 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
       "an ellipsoid fitted on half of the log does not explain the other half's "
       "magnitude spread";
   return false;
+}
+
+std::optional<Mat3> DecideGyroScale(const ImuLog& log, const GyroScaleSelfCalibrationParams& p,
+                                    GyroScaleReport* report) {
+  if (!p.test) {
+    report->decision = "off";
+    return std::nullopt;
+  }
+  calib::GyroBiasEstimate bias;
+  try {
+    bias = calib::EstimateGyroBias(log, p.static_poses);
+  } catch (const Error& e) {
+    report->decision = "not tested";
+    report->reason = e.what();
+    return std::nullopt;
+  }
+  const calib::GyroScaleFit fit =
+      calib::FitGyroScale(log, log.acc, bias.bias, p.static_poses, p.fit);
+  report->rotations = fit.rotations;
+  if (!fit.ok) {
+    report->decision = "not tested";
+    report->reason = fit.why_not;
+    return std::nullopt;
+  }
+  report->rms_before_deg = fit.rms_before_deg;
+  report->rms_after_deg = fit.rms_after_deg;
+  report->scale = fit.scale;
+  if (fit.rms_before_deg < p.min_mismatch_deg) {
+    report->decision = "not needed";
+    report->reason = "the static poses' up directions follow the gyro within " +
+                     FormatFixed(fit.rms_before_deg, 3) + " deg rms (" +
+                     FormatFixed(p.min_mismatch_deg, 3) + " needed for a correction)";
+    return std::nullopt;
+  }
+  if (fit.rms_after_deg > p.max_rms_ratio * fit.rms_before_deg) {
+    report->decision = "not needed";
+    report->reason =
+        "a scale fitted to the rotations between the static poses does not explain "
+        "their up directions' mismatch";
+    return std::nullopt;
+  }
+  report->decision = "applied";
+  report->reason =
+      "the static poses' up directions follow the gyro only with the scale fitted "
+      "to the rotations between them";
+  return fit.scale;
 }
 
 }  // namespace mimu::smoother

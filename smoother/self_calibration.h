@@ -23,13 +23,23 @@
 // R_imu_mag and the dip (norm and dip residuals, robust loss), falling back to poorer types when
 // the log does not determine the richer ones; the readings are corrected with it before the
 // smoothing proper, which (like the 6-axis pass) then also estimates the accelerometer bias.
+//
+// Gyro scale (first, since the 6-axis pass integrates the gyro): calib::FitGyroScale from the
+// rotations between the log's static poses (the up direction at rest must follow the gyro's
+// integral, Tedaldi et al. 2014). The log's gyro is corrected with the fitted scale when the log
+// determines it (enough rotations between poses), the fit explains most of the poses' up
+// mismatch, and that mismatch is material; otherwise the readings are kept and the report says
+// why. Most logs do not rest between enough rotations ("not tested"); a calibration routine's
+// do.
 #ifndef MIMU_SMOOTHER_SELF_CALIBRATION_H_
 #define MIMU_SMOOTHER_SELF_CALIBRATION_H_
 
 #include <optional>
 #include <string>
 
+#include "calib/gyro_scale.h"
 #include "calib/mag_ellipsoid.h"
+#include "calib/static_intervals.h"
 #include "core/params.h"
 #include "core/types.h"
 
@@ -40,6 +50,57 @@ enum class SelfCalibrationMode {
   kAuto,  ///< "auto": calibrate when the held-out evidence says the log is uncalibrated
 };
 const io::Choices<SelfCalibrationMode>& SelfCalibrationModeChoices();
+
+/// The gyro-scale part of the self-calibration.
+struct GyroScaleSelfCalibrationParams {
+  /// Test the gyro scale at all (default true).
+  bool test = true;
+  /// Applied when the fitted scale leaves at most this fraction of the poses' rms up mismatch
+  /// (default 0.5: it explains most of it)...
+  double max_rms_ratio = 0.5;
+  /// ...and that mismatch was at least this, deg (default 0.5). Below, it is of the order of
+  /// the accelerometer's own misalignment to the gyro, which the up directions cannot tell
+  /// from a scale error (simulated calibration routine with a 0.1 % / 0.1° gyro: 0.06–0.16°,
+  /// the fit no closer to the true scale than the identity; docs/tuning.md), and the
+  /// smoothing's accelerometer and magnetometer residuals correct it anyway.
+  double min_mismatch_deg = 0.5;
+  /// The log's static poses (the calibration tool's detector and trim).
+  calib::StaticPoseParams static_poses;
+  /// The calibration tool's fit (at least 9 rotations between poses, turns over 20°).
+  calib::GyroScaleParams fit;
+
+  template <class V>
+  void Visit(V& v) {
+    v("test", &test);
+    v("max_rms_ratio", &max_rms_ratio, io::OpenClosed(0.0, 1.0));
+    v("min_mismatch_deg", &min_mismatch_deg, io::AtLeast(0.0));
+    v.Section("static_poses", &static_poses);
+    v.Section("fit", &fit);
+  }
+};
+
+/// The gyro-scale decision and its evidence (the summary JSON's self_calibration.gyro_scale).
+struct GyroScaleReport {
+  /// "off" (not tested: switched off), "not tested" (the log does not determine it: no static
+  /// interval, or too few rotations between poses; `reason` says which), "not needed", or
+  /// "applied" (the log's gyro corrected as S ω before everything else).
+  std::string decision = "off";
+  std::string reason;
+  int rotations = 0;              ///< rotations between static poses used by the fit
+  double rms_before_deg = 0.0;    ///< the poses' up mismatch with the gyro as given
+  double rms_after_deg = 0.0;     ///< ... with the fitted scale
+  Mat3 scale = Mat3::Identity();  ///< S fitted (set when fitted)
+
+  template <class V>
+  void Visit(V& v) {
+    v("decision", &decision);
+    v("reason", &reason);
+    v("rotations", &rotations);
+    v("rms_before_deg", &rms_before_deg);
+    v("rms_after_deg", &rms_after_deg);
+    v("scale", &scale);
+  }
+};
 
 struct SelfCalibrationParams {
   SelfCalibrationMode mode = SelfCalibrationMode::kAuto;
@@ -73,6 +134,7 @@ struct SelfCalibrationParams {
     f.min_gravity_coverage = 0.0;
     return f;
   }();
+  GyroScaleSelfCalibrationParams gyro_scale;
 
   template <class V>
   void Visit(V& v) {
@@ -81,6 +143,7 @@ struct SelfCalibrationParams {
     v("max_spread_ratio", &max_spread_ratio, io::OpenClosed(0.0, 1.0));
     v("acc_bias_prior_sigma", &acc_bias_prior_sigma, io::Positive());
     v.Section("fit", &fit);
+    v.Section("gyro_scale", &gyro_scale);
   }
 };
 
@@ -107,6 +170,7 @@ struct SelfCalibrationReport {
   Vec3 rotation_std_deg = Vec3::Zero();
   std::string warnings;             ///< the fit's warnings, "; "-separated
   bool acc_bias_estimated = false;  ///< acc_bias_prior_sigma applied (the summary's acc_bias)
+  GyroScaleReport gyro_scale;       ///< the gyro scale's decision (made first)
 
   template <class V>
   void Visit(V& v) {
@@ -127,6 +191,7 @@ struct SelfCalibrationReport {
     v("rotation_std_deg", &rotation_std_deg);
     v("warnings", &warnings);
     v("acc_bias_estimated", &acc_bias_estimated);
+    v.Section("gyro_scale", &gyro_scale);
   }
 };
 
@@ -135,6 +200,11 @@ struct SelfCalibrationReport {
 /// cannot be made) and `reason` set.
 bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
                        SelfCalibrationReport* report);
+
+/// The gyro-scale decision alone: fills `report` and returns S when it is to be applied
+/// (GyroScaleSelfCalibrationParams).
+std::optional<Mat3> DecideGyroScale(const ImuLog& log, const GyroScaleSelfCalibrationParams& p,
+                                    GyroScaleReport* report);
 
 }  // namespace mimu::smoother
 

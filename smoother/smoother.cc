@@ -80,16 +80,23 @@ SmootherParams WithAccBias(const SmootherParams& p) {
   return q;
 }
 
-/// The magnetometer self-calibration (smoother/self_calibration.h): fills `report` and, when
-/// the log looks uncalibrated and the fit is not refused, returns the corrected log.
-std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
+/// The self-calibration (smoother/self_calibration.h): fills `report` and returns the log
+/// corrected as it decided (the gyro scale, then the magnetometer when the log looks
+/// uncalibrated and the fit is not refused), or nothing when it kept the readings.
+std::optional<ImuLog> SelfCalibrate(const ImuLog& log_in, const SmootherParams& p,
                                     SelfCalibrationReport* report) {
   const MagnetometerParams& m = p.magnetometer;
-  if (m.self_calibration.mode == SelfCalibrationMode::kOff || m.mode == MagMode::kOff ||
-      !log.has_mag()) {
-    return std::nullopt;
+  if (m.self_calibration.mode == SelfCalibrationMode::kOff) return std::nullopt;
+  // The gyro scale first: the 6-axis pass below integrates the gyro.
+  std::optional<ImuLog> scaled;
+  if (const std::optional<Mat3> S =
+          DecideGyroScale(log_in, m.self_calibration.gyro_scale, &report->gyro_scale)) {
+    scaled = log_in;
+    scaled->gyr = log_in.gyr * S->transpose();  // rows: ω_cal = S ω
   }
-  if (!LooksUncalibrated(log, m.self_calibration, report)) return std::nullopt;
+  const ImuLog& log = scaled ? *scaled : log_in;
+  if (m.mode == MagMode::kOff || !log.has_mag()) return scaled;
+  if (!LooksUncalibrated(log, m.self_calibration, report)) return scaled;
   // The tilt at every sample from a 6-axis pass: the heading-only magnetometer of the final
   // solve does not move roll and pitch, so its tilt is this one too.
   SmootherParams six = WithAccBias(p);
@@ -105,7 +112,7 @@ std::optional<ImuLog> SelfCalibrate(const ImuLog& log, const SmootherParams& p,
   } catch (const Error& e) {
     report->decision = "refused";
     report->reason = e.what();
-    return std::nullopt;
+    return scaled;
   }
   report->decision = "applied";
   report->acc_bias_estimated = six.accelerometer.bias_prior_sigma.has_value();
@@ -147,8 +154,9 @@ SmootherResult Smooth(const ImuLog& log_in, const SmootherParams& p) {
   StageClock clock;
   const std::optional<ImuLog> corrected = SelfCalibrate(log_in, p, &report);
   clock.Add(&times.self_calibration);
-  SmootherResult result = corrected ? SmoothAsGiven(*corrected, WithAccBias(p), &times)
-                                    : SmoothAsGiven(log_in, p, &times);
+  // A log whose magnetometer was found uncalibrated has its accelerometer bias estimated too.
+  const SmootherParams& q = report.decision == "applied" ? WithAccBias(p) : p;
+  SmootherResult result = SmoothAsGiven(corrected ? *corrected : log_in, q, &times);
   result.summary.self_calibration = std::move(report);
   result.summary.stage_times = times;
   result.summary.total_time_s =

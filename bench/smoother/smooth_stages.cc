@@ -46,7 +46,7 @@ using Row = std::vector<std::pair<std::string, double>>;
 Row StageRow(double read_s, const mimu::smoother::SmootherSummary& s, double write_s) {
   const mimu::smoother::StageTimes& t = s.stage_times;
   return {{"read log", read_s},
-          {"self-calibration (held-out test)", t.self_calibration},
+          {"self-calibration (tests)", t.self_calibration},
           {"prepare magnetometer (latency)", t.prepare_magnetometer},
           {"initialise (knots, init filter)", t.initialise},
           {"rest detection", t.rest},

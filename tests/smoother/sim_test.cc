@@ -551,6 +551,55 @@ TEST(SmootherSimTest, SelfCalibrationFindsACalibrationErrorThatSpreadsTheFieldAs
   ExpectFullSelfCalibrationWithinTarget(s, r);
 }
 
+TEST(SmootherSimTest, SelfCalibrationCorrectsAGyroScaleThatThePosesDetermine) {
+  // The calibration routine (24 static poses, 23 rotations between them) with a gyro 2 % off in
+  // scale and 0.5° misaligned (the sensitivity of
+  // CalibrateTest.GyroScaleFromRotationsBetweenPoses): the poses' up directions do not follow the
+  // gyro's integral, the fitted scale explains it, and the smoothing must come out as good as with
+  // the simulator's 0.1 % / 0.1° gyro and clearly better than with the gyro as given. Measured when
+  // written, seeds 1 and 2: up mismatch 0.64 / 0.62° → 0.27 / 0.23°; total RMSE 0.16 / 0.18°
+  // against 0.72 / 0.64° with the gyro as given and 0.17 / 0.18° with the default gyro (whose
+  // mismatch, 0.28 / 0.25°, is "not needed").
+  sim::SimParams sp = sim::DefaultSimParams(sim::Scenario::kCalibration);
+  Mat3 k;
+  k << 1.02, 0.005, -0.004, -0.003, 0.985, 0.005, 0.004, -0.005, 1.01;
+  sp.sensor.gyroscope.sensitivity = k;
+  SmootherParams as_given;
+  as_given.magnetometer.self_calibration.gyro_scale.test = false;
+  for (uint64_t seed : {1, 2}) {
+    SCOPED_TRACE(seed);
+    const sim::SimOutput off_gyro = sim::RunScenario(sim::Scenario::kCalibration, seed, sp);
+    const sim::SimOutput good_gyro = sim::RunScenario(sim::Scenario::kCalibration, seed);
+    const SmootherResult r = Smooth(off_gyro.imu);
+    const GyroScaleReport& g = r.summary.self_calibration.gyro_scale;
+    EXPECT_EQ(g.decision, "applied") << g.reason;
+    EXPECT_GE(g.rotations, 9);
+    EXPECT_LT(g.rms_after_deg, 0.5 * g.rms_before_deg);
+    const Mat3& s_true = off_gyro.true_calibration.gyr_scale;
+    EXPECT_LT((g.scale - s_true).cwiseAbs().maxCoeff(),
+              0.2 * (Mat3::Identity() - s_true).cwiseAbs().maxCoeff());
+    const double total = eval::ScoreOrientation(r.trajectory, off_gyro.truth).all.total_deg;
+    const double total_as_given =
+        eval::ScoreOrientation(Smooth(off_gyro.imu, as_given).trajectory, off_gyro.truth)
+            .all.total_deg;
+    const SmootherResult good = Smooth(good_gyro.imu);
+    const double total_good =
+        eval::ScoreOrientation(good.trajectory, good_gyro.truth).all.total_deg;
+    EXPECT_EQ(good.summary.self_calibration.gyro_scale.decision, "not needed");
+    EXPECT_LT(total, 0.5 * total_as_given);
+    EXPECT_LT(total, total_good + 0.05);
+    std::printf(
+        "seed %d: up mismatch %.3f -> %.3f deg; total %.3f deg, as given %.3f, good gyro %.3f\n",
+        static_cast<int>(seed), g.rms_before_deg, g.rms_after_deg, total, total_as_given,
+        total_good);
+  }
+  // Test A rests between too few rotations to tell: not tested, and said why.
+  const GyroScaleReport a =
+      Smooth(sim::RunScenario("A", 1).imu).summary.self_calibration.gyro_scale;
+  EXPECT_EQ(a.decision, "not tested");
+  EXPECT_NE(a.reason.find("rotations between static poses"), std::string::npos) << a.reason;
+}
+
 TEST(SmootherSimTest, ForcedHardIronStartsFromTheFitAlsoWithAMagnetForAWhile) {
   // An uncalibrated offset of 0.44 F throughout plus a magnet for 15 of 80 s: the sphere fit
   // keeps about 83 % of the readings, too few for the automatic switch, but its centre is the
