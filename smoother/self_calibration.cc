@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "calib/acc_static.h"
 #include "calib/gyro_bias.h"
 #include "core/error.h"
 #include "core/format.h"
@@ -128,8 +129,23 @@ std::optional<Mat3> DecideGyroScale(const ImuLog& log, const GyroScaleSelfCalibr
     report->reason = e.what();
     return std::nullopt;
   }
-  const calib::GyroScaleFit fit =
-      calib::FitGyroScale(log, log.acc, bias.bias, p.static_poses, p.fit);
+  // Consecutive poses give at most one rotation each: too few poses, and no fit is made.
+  const int most_rotations = static_cast<int>(bias.intervals.size()) - 1;
+  if (most_rotations < p.fit.min_rotations) {
+    report->decision = "not tested";
+    report->reason = std::to_string(bias.intervals.size()) + " static poses: at most " +
+                     std::to_string(std::max(most_rotations, 0)) +
+                     " rotations between static poses, " + std::to_string(p.fit.min_rotations) +
+                     " needed";
+    return std::nullopt;
+  }
+  // The poses' up directions from the accelerometer calibrated on the same poses when they
+  // determine it (as `mimu calibrate --gyro-scale` does): the raw accelerometer's own errors
+  // would otherwise stay in the mismatch.
+  const calib::AccStaticFit acc = calib::FitAccelerometerStatic(log, p.static_poses);
+  const MatX3 up =
+      acc.ok ? MatX3((log.acc.rowwise() - acc.bias.transpose()) * acc.scale.transpose()) : log.acc;
+  const calib::GyroScaleFit fit = calib::FitGyroScale(log, up, bias.bias, p.static_poses, p.fit);
   report->rotations = fit.rotations;
   if (!fit.ok) {
     report->decision = "not tested";

@@ -58,12 +58,11 @@ struct GyroScaleSelfCalibrationParams {
   /// Applied when the fitted scale leaves at most this fraction of the poses' rms up mismatch
   /// (default 0.5: it explains most of it)...
   double max_rms_ratio = 0.5;
-  /// ...and that mismatch was at least this, deg (default 0.5). Below, it is of the order of
-  /// the accelerometer's own misalignment to the gyro, which the up directions cannot tell
-  /// from a scale error (simulated calibration routine with a 0.1 % / 0.1° gyro: 0.06–0.16°,
-  /// the fit no closer to the true scale than the identity; docs/tuning.md), and the
-  /// smoothing's accelerometer and magnetometer residuals correct it anyway.
-  double min_mismatch_deg = 0.5;
+  /// ...and that mismatch was at least this, deg (default 0.25). A gyro calibrated to 0.1 %
+  /// and 0.1° leaves 0.06–0.16° on the simulated calibration routine (seeds 1–5, accelerometer
+  /// calibrated on the poses), and is kept as it is (issue 15: calibrated logs unchanged); a
+  /// 1 % / 0.25° gyro leaves 0.29–0.37° and is corrected (docs/tuning.md).
+  double min_mismatch_deg = 0.25;
   /// The log's static poses (the calibration tool's detector and trim).
   calib::StaticPoseParams static_poses;
   /// The calibration tool's fit (at least 9 rotations between poses, turns over 20°).

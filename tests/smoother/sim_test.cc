@@ -557,9 +557,9 @@ TEST(SmootherSimTest, SelfCalibrationCorrectsAGyroScaleThatThePosesDetermine) {
   // CalibrateTest.GyroScaleFromRotationsBetweenPoses): the poses' up directions do not follow the
   // gyro's integral, the fitted scale explains it, and the smoothing must come out as good as with
   // the simulator's 0.1 % / 0.1° gyro and clearly better than with the gyro as given. Measured when
-  // written, seeds 1 and 2: up mismatch 0.64 / 0.62° → 0.27 / 0.23°; total RMSE 0.16 / 0.18°
+  // written, seeds 1 and 2: up mismatch 0.57 / 0.57° → 0.03 / 0.03°; total RMSE 0.15 / 0.18°
   // against 0.72 / 0.64° with the gyro as given and 0.17 / 0.18° with the default gyro (whose
-  // mismatch, 0.28 / 0.25°, is "not needed").
+  // mismatch, 0.06 / 0.08°, is "not needed").
   sim::SimParams sp = sim::DefaultSimParams(sim::Scenario::kCalibration);
   Mat3 k;
   k << 1.02, 0.005, -0.004, -0.003, 0.985, 0.005, 0.004, -0.005, 1.01;
