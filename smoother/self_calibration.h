@@ -1,6 +1,6 @@
-// Magnetometer self-calibration of the smoother: whether the log it smooths was calibrated, and
-// if not, its calibration from the log itself, with the calibration tool's model and fits
-// (calib/mag_ellipsoid.h: m_cal = R_imu_mag · A · (m_raw − b)).
+// Self-calibration of the smoother: whether the log it smooths was calibrated (magnetometer,
+// gyro scale), and if not, its calibration from the log itself, with the calibration tool's
+// model and fits (calib/mag_ellipsoid.h: m_cal = R_imu_mag · A · (m_raw − b); calib/gyro_scale.h).
 //
 // Decision (held-out evidence): the log is cut into blocks of block_s seconds, alternately in
 // two folds; an ellipsoid (Li & Griffiths 2004, calib::FitEllipsoidAlgebraic) fitted on one fold
@@ -26,11 +26,11 @@
 //
 // Gyro scale (first, since the 6-axis pass integrates the gyro): calib::FitGyroScale from the
 // rotations between the log's static poses (the up direction at rest must follow the gyro's
-// integral, Tedaldi et al. 2014). The log's gyro is corrected with the fitted scale when the log
-// determines it (enough rotations between poses), the fit explains most of the poses' up
-// mismatch, and that mismatch is material; otherwise the readings are kept and the report says
-// why. Most logs do not rest between enough rotations ("not tested"); a calibration routine's
-// do.
+// integral, Tedaldi et al. 2014), with the accelerometer fitted on the same poses. The log's gyro
+// is corrected with the fitted scale when the log determines it (enough rotations between poses),
+// the fit explains most of the poses' up mismatch, and that mismatch is material; otherwise the
+// readings are kept and the report says why. Most logs do not rest between enough rotations ("not
+// tested"); a calibration routine's do.
 #ifndef MIMU_SMOOTHER_SELF_CALIBRATION_H_
 #define MIMU_SMOOTHER_SELF_CALIBRATION_H_
 
