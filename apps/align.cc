@@ -64,12 +64,14 @@ void Run(const AlignCliOptions& o) {
       throw Error("--world from-trajectory needs a trajectory: --world from-trajectory TRAJ.csv");
     }
     traj = io::ReadTrajectoryCsv(trajectory);
+    CheckCsvEnd(trajectory, traj.size(), o.strict);
   }
   ImuLog imu = ReadImuChecked(o.imu, o.strict);
   if (!o.calibration.empty()) {
     imu = io::CalibrationFromJson(io::ReadJsonFile(o.calibration), o.calibration).Apply(imu);
   }
   const MocapLog mocap = io::ReadMocapCsv(o.mocap);
+  CheckCsvEnd(o.mocap, mocap.size(), o.strict);
   const calib::AlignmentResult r = calib::AlignMocap(
       imu, mocap, params,
       params.world_source == calib::WorldSource::kFromTrajectory ? &traj : nullptr);

@@ -88,8 +88,19 @@ inline std::vector<LogSegment> SegmentsForGaps(const ImuLog& log, const std::str
 /// The --strict flag of every subcommand that reads an IMU log.
 inline void AddStrictFlag(CLI::App* cmd, bool* strict) {
   cmd->add_flag("--strict", *strict,
-                "refuse the IMU log when a plausibility check fails (unit, gap, saturation) "
-                "instead of warning");
+                "refuse the IMU log when a plausibility check fails (unit, gap, saturation), "
+                "and any CSV input whose last line has no newline (cut short?), instead of "
+                "warning");
+}
+
+/// For a trajectory or mocap CSV a subcommand has read (`rows` rows): a "warning: ..." line on
+/// stderr when its last line has no newline, or with `strict` an error (core/imu_checks.h
+/// DescribeUnterminatedCsv; IMU logs get it from ReadImuChecked).
+inline void CheckCsvEnd(const std::string& path, int rows, bool strict) {
+  const std::string finding = DescribeUnterminatedCsv(path, rows);
+  if (finding.empty()) return;
+  if (strict) throw Error(finding + "; refused under --strict");
+  std::cerr << "warning: " << finding << "\n";
 }
 
 struct CommandRegistrar {

@@ -32,7 +32,9 @@ struct ScoreCliOptions {
 void Run(const ScoreCliOptions& opt) {
   eval::ScoreRequest q;
   q.estimate = io::ReadTrajectoryCsv(opt.estimate);
+  CheckCsvEnd(opt.estimate, q.estimate.size(), opt.strict);
   q.reference = io::ReadTrajectoryCsv(opt.reference);
+  CheckCsvEnd(opt.reference, q.reference.size(), opt.strict);
   ImuLog imu;
   if (!opt.imu.empty()) {
     imu = ReadImuChecked(opt.imu, opt.strict);

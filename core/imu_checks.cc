@@ -115,14 +115,18 @@ std::vector<std::string> CheckImuLog(const ImuLog& log, const std::string& src,
   return out;
 }
 
+std::string DescribeUnterminatedCsv(const std::string& path, int rows) {
+  if (io::IsMatFile(path) || !io::EndsWithoutNewline(path)) return "";
+  return path + ": the last line (row " + std::to_string(rows) +
+         ") does not end with a newline: if the file was cut short (an interrupted copy or "
+         "write), its last values may be cut too";
+}
+
 std::vector<std::string> CheckImuFile(const ImuLog& log, const std::string& path,
                                       const ImuCheckParams& p) {
   std::vector<std::string> out;
-  if (!io::IsMatFile(path) && io::EndsWithoutNewline(path)) {
-    out.push_back(path + ": the last line (row " + std::to_string(log.size()) +
-                  ") does not end with a newline: if the file was cut short (an interrupted "
-                  "copy or write), its last values may be cut too");
-  }
+  const std::string cut = DescribeUnterminatedCsv(path, log.size());
+  if (!cut.empty()) out.push_back(cut);
   const std::vector<std::string> more = CheckImuLog(log, path, p);
   out.insert(out.end(), more.begin(), more.end());
   return out;

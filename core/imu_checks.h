@@ -43,8 +43,12 @@ struct ImuCheckParams {
 std::vector<std::string> CheckImuLog(const ImuLog& log, const std::string& source,
                                      const ImuCheckParams& p = {});
 
-/// CheckImuLog's findings for a log read from the file `path`, after the file's own: a CSV
-/// (not a .mat) that does not end with a newline (io::EndsWithoutNewline).
+/// The finding for a CSV file (not a .mat) that does not end with a newline
+/// (io::EndsWithoutNewline), `rows` data rows having been read from it; "" when it does.
+std::string DescribeUnterminatedCsv(const std::string& path, int rows);
+
+/// CheckImuLog's findings for a log read from the file `path`, after the file's own
+/// (DescribeUnterminatedCsv).
 std::vector<std::string> CheckImuFile(const ImuLog& log, const std::string& path,
                                       const ImuCheckParams& p = {});
 

@@ -276,6 +276,11 @@ void BadInputCliTest::WriteBadFiles() {
   std::ifstream in(Path("imu.csv"));
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   Write("imu_cut.csv", text.substr(0, text.size() - 3));
+  for (const char* f : {"truth", "mocap"}) {
+    std::ifstream whole(Path(std::string(f) + ".csv"));
+    const std::string t((std::istreambuf_iterator<char>(whole)), std::istreambuf_iterator<char>());
+    Write(std::string(f) + "_cut.csv", t.substr(0, t.size() - 1));  // its last line end only
+  }
 }
 
 TEST_F(BadInputCliTest, ImuCsvRefusedByEveryCommandThatReadsIt) {
@@ -508,6 +513,27 @@ TEST_F(BadInputCliTest, PlausibilityFindingsRefusedUnderStrict) {
     EXPECT_NE(r.err.find("warning: " + finding), std::string::npos) << r.err;
     EXPECT_TRUE(std::filesystem::exists(Path("out.csv")));
   }
+}
+
+TEST_F(BadInputCliTest, CutShortTrajectoryAndMocapCsvsWarnOrRefuseUnderStrict) {
+  // A reference or mocap CSV without its last line end (as a cut inside its last number
+  // would leave it) still parses; only the missing line end tells.
+  const std::string traj_finding =
+      Path("truth_cut.csv") + ": the last line (row " +
+      std::to_string(io::ReadTrajectoryCsv(Path("truth_cut.csv")).size()) +
+      ") does not end with a newline";
+  const std::string mocap_finding = Path("mocap_cut.csv") + ": the last line (row " +
+                                    std::to_string(io::ReadMocapCsv(Path("mocap_cut.csv")).size()) +
+                                    ") does not end with a newline";
+  const std::string score =
+      "score --estimate " + P("truth.csv") + " --reference " + P("truth_cut.csv");
+  const std::string align = "align --imu " + P("imu.csv") + " --mocap " + P("mocap_cut.csv") +
+                            " --calibration " + P("truth.json") + " --out " + P("out.json");
+  ExpectRefusals({{score + " --strict", traj_finding}, {align + " --strict", mocap_finding}},
+                 {"out.json"});
+  const RunResult r = RunMimu(*dir_, score);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + traj_finding), std::string::npos) << r.err;
 }
 
 }  // namespace
