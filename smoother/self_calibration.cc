@@ -57,20 +57,24 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
   }
   // The spread is taken within each block, about the block's median: a disturbed region that
   // the log stays in for a while changes the magnitude for a whole block, which no calibration
-  // is asked to explain.
+  // is asked to explain. Each block's magnitudes and their median, as read:
+  std::vector<std::vector<double>> norm(blocks.size());
+  std::vector<double> med(blocks.size(), 0.0);
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    for (const Vec3& m : blocks[k]) norm[k].push_back(m.norm());
+    if (!norm[k].empty()) med[k] = Median(norm[k]);
+  }
   // The white noise in the same units as the spread: for Gaussian noise of relative std σ,
   // median |F/F_block − 1| = 0.674 σ and median |ΔΔF| / F_block = 0.674 √6 σ.
-  std::vector<double> before, after, second_diff;
-  for (const std::vector<Vec3>& blk : blocks) {
-    std::vector<double> F;
-    for (const Vec3& m : blk) F.push_back(m.norm());
-    if (F.size() < 3) continue;
-    const double med = Median(F);
+  std::vector<double> second_diff;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const std::vector<double>& F = norm[k];
     for (size_t i = 1; i + 1 < F.size(); ++i) {
-      second_diff.push_back(std::abs(F[i + 1] - 2.0 * F[i] + F[i - 1]) / med);
+      second_diff.push_back(std::abs(F[i + 1] - 2.0 * F[i] + F[i - 1]) / med[k]);
     }
   }
   report->noise_spread = second_diff.empty() ? 0.0 : Median(second_diff) / std::sqrt(6.0);
+  std::vector<double> before, after;
   for (int f = 0; f < 2; ++f) {
     Vec3 b;
     Mat3 A;
@@ -81,15 +85,12 @@ bool LooksUncalibrated(const ImuLog& log, const SelfCalibrationParams& p,
       return false;
     }
     for (size_t k = f; k < blocks.size(); k += 2) {
-      std::vector<double> raw, corrected;
-      for (const Vec3& m : blocks[k]) {
-        raw.push_back(m.norm());
-        corrected.push_back((A * (m - b)).norm());
-      }
-      if (raw.empty()) continue;
-      const double med_raw = Median(raw), med_cor = Median(corrected);
-      for (size_t i = 0; i < raw.size(); ++i) {
-        before.push_back(std::abs(raw[i] / med_raw - 1.0));
+      if (blocks[k].empty()) continue;
+      std::vector<double> corrected;
+      for (const Vec3& m : blocks[k]) corrected.push_back((A * (m - b)).norm());
+      const double med_cor = Median(corrected);
+      for (size_t i = 0; i < corrected.size(); ++i) {
+        before.push_back(std::abs(norm[k][i] / med[k] - 1.0));
         after.push_back(std::abs(corrected[i] / med_cor - 1.0));
       }
     }

@@ -272,14 +272,11 @@ void BadInputCliTest::WriteBadFiles() {
   ImuLog gap = log;
   gap.t.tail(gap.size() / 2).array() += 5.0;
   io::WriteImuCsv(Path("imu_gap.csv"), gap);
-  // Cut inside its last number: every line still has its fields.
-  std::ifstream in(Path("imu.csv"));
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  Write("imu_cut.csv", text.substr(0, text.size() - 3));
-  for (const char* f : {"truth", "mocap"}) {
+  // Without their last line end (a cut inside the last number, csv_test, leaves them so too).
+  for (const char* f : {"imu", "truth", "mocap"}) {
     std::ifstream whole(Path(std::string(f) + ".csv"));
     const std::string t((std::istreambuf_iterator<char>(whole)), std::istreambuf_iterator<char>());
-    Write(std::string(f) + "_cut.csv", t.substr(0, t.size() - 1));  // its last line end only
+    Write(std::string(f) + "_cut.csv", t.substr(0, t.size() - 1));
   }
 }
 
