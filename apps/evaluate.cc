@@ -163,10 +163,22 @@ void RunBroadCommand(const BroadCliOptions& o) {
   const bool report = !o.m.out_dir.empty();
   std::mutex mutex;
   std::map<std::string, Trajectory> smoothed;  // trial -> the smoother's estimate
+  // Each filter's error blocks against the optical reference, as given and aligned (trial ->
+  // method -> blocks), for the pair determinacy of the reference-quality rows.
+  using BlockMap = std::map<std::string, std::map<std::string, eval::ErrorBlocks>>;
+  BlockMap blocks_given, blocks_aligned;
+  auto keep_blocks = [&mutex](BlockMap& into, const io::BroadTrial& t, const std::string& method,
+                              const Trajectory& e) {
+    eval::ErrorBlocks b = eval::TotalErrorBlocks(
+        e, t.reference, eval::MovementMask(t.reference, t.name), eval::kPairBlocks);
+    std::lock_guard<std::mutex> lock(mutex);
+    into[t.name][method] = std::move(b);
+  };
   eval::BroadReportSeries series;
   for (const auto& method : o.m.methods) {
     const eval::LogEstimator est = estimator(method);
     const bool keep = quality && method == "smoother";
+    const bool pair_blocks = quality && method != "smoother";
     eval::BroadRunOptions ro;
     ro.aligned = o.aligned;
     ro.jobs = jobs;
@@ -175,6 +187,7 @@ void RunBroadCommand(const BroadCliOptions& o) {
         trials, method,
         [&](const io::BroadTrial& t) {
           Trajectory e = est(t.imu);
+          if (pair_blocks) keep_blocks(blocks_given, t, method, e);
           std::lock_guard<std::mutex> lock(mutex);
           if (keep) smoothed[t.name] = e;
           if (report) series.Add(t, method, e);
@@ -225,16 +238,25 @@ void RunBroadCommand(const BroadCliOptions& o) {
       results.vs_smoother.push_back(
           eval::RunBroadTrials(against_smoother, o.m.methods[m], run, ro));
       if (o.aligned) {
-        results.vs_aligned.push_back(eval::RunBroadTrials(aligned_trials, o.m.methods[m], run, ro));
+        const std::string& method = o.m.methods[m];
+        auto run_aligned = [&](const io::BroadTrial& t) {
+          Trajectory e = est(t.imu);
+          keep_blocks(blocks_aligned, t, method, e);
+          return e;
+        };
+        results.vs_aligned.push_back(
+            eval::RunBroadTrials(aligned_trials, method, run_aligned, ro));
       }
     }
     if (optical_filters.size() < 2) {
       throw Error("--reference " + o.reference + ": needs at least two filters in --methods");
     }
     results.quality = eval::CompareReferences(optical_filters, results.vs_smoother, false);
+    eval::AddPairDeterminacy(results.quality, blocks_given);
     if (o.aligned) {
       results.quality_aligned =
           eval::CompareReferences(results.vs_aligned, results.vs_smoother, false);
+      eval::AddPairDeterminacy(results.quality_aligned, blocks_aligned);
     }
   }
   const std::vector<eval::BroadRunResult>& runs = results.runs;
@@ -249,7 +271,11 @@ void RunBroadCommand(const BroadCliOptions& o) {
               << "Reference quality: per trial, Spearman's rho of the filters' total RMSE "
                  "against the optical reference (as given) and against the smoother, and the "
                  "mean absolute difference of the two RMSEs (total; |d| heading and incl.: "
-                 "the same for the heading and inclination RMSEs):\n\n"
+                 "the same for the heading and inclination RMSEs). Pairs ordered by trial: "
+                 "the pairs of filters whose difference of total RMSE against the optical "
+                 "reference exceeds 2 jackknife standard errors over 10 contiguous blocks of the "
+                 "trial, so that the trial itself determines their order; discordant: the pairs "
+                 "the two references order differently, and of those, the ones so ordered:\n\n"
               << eval::FormatReferenceQuality(results.quality) << "\n";
     if (o.aligned) {
       std::cout << "The same with the optical reference aligned into the IMU's earth frame by "

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "eval/metrics.h"
 #include "eval/tables.h"
 
 namespace mimu::eval {
@@ -122,6 +123,100 @@ std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunRes
   return rows;
 }
 
+ErrorBlocks TotalErrorBlocks(const Trajectory& estimate, const Trajectory& reference,
+                             const VecX& mask, int blocks) {
+  const int n = reference.size();
+  if (estimate.size() != n || (mask.size() != 0 && mask.size() != n)) {
+    throw Error("error blocks: the estimate, reference and mask differ in length");
+  }
+  if (blocks < 2) throw Error("error blocks: need at least 2 blocks, got " + std::to_string(blocks));
+  std::vector<int> scored;
+  for (int k = 0; k < n; ++k) {
+    if (mask.size() != 0 && !(mask[k] != 0.0 && std::isfinite(mask[k]))) continue;
+    if (!reference.q_wxyz.row(k).allFinite()) continue;
+    scored.push_back(k);
+  }
+  const size_t m = scored.size();
+  if (m < static_cast<size_t>(blocks)) {
+    throw Error("error blocks: " + std::to_string(m) + " scored samples for " +
+                std::to_string(blocks) + " blocks");
+  }
+  ErrorBlocks out;
+  out.sum_sq.assign(static_cast<size_t>(blocks), 0.0);
+  out.count.assign(static_cast<size_t>(blocks), 0);
+  for (size_t i = 0; i < m; ++i) {
+    const int k = scored[i];
+    if (!estimate.q_wxyz.row(k).allFinite()) continue;
+    const size_t b = i * static_cast<size_t>(blocks) / m;  // equal counts, in time order
+    const double e = ErrorAngles(estimate.q(k), reference.q(k)).total;
+    out.sum_sq[b] += e * e;
+    ++out.count[b];
+  }
+  return out;
+}
+
+RmseDifference DifferenceOfRmse(const ErrorBlocks& a, const ErrorBlocks& b) {
+  const size_t nb = a.sum_sq.size();
+  if (b.sum_sq.size() != nb || a.count.size() != nb || b.count.size() != nb || nb < 2) {
+    throw Error("RMSE difference: the two estimates' error blocks do not match");
+  }
+  double sa = 0.0, sb = 0.0;
+  int na = 0, nb_samples = 0;
+  for (size_t j = 0; j < nb; ++j) {
+    sa += a.sum_sq[j];
+    sb += b.sum_sq[j];
+    na += a.count[j];
+    nb_samples += b.count[j];
+  }
+  auto rmse_deg = [](double sum, int count) {
+    if (count <= 0) throw Error("RMSE difference: a leave-one-block-out set is empty");
+    return std::sqrt(sum / count) * kRadToDeg;
+  };
+  RmseDifference r;
+  r.diff_deg = rmse_deg(sa, na) - rmse_deg(sb, nb_samples);
+  std::vector<double> loo(nb);
+  double mean = 0.0;
+  for (size_t j = 0; j < nb; ++j) {
+    loo[j] = rmse_deg(sa - a.sum_sq[j], na - a.count[j]) -
+             rmse_deg(sb - b.sum_sq[j], nb_samples - b.count[j]);
+    mean += loo[j] / static_cast<double>(nb);
+  }
+  double ss = 0.0;
+  for (double d : loo) ss += (d - mean) * (d - mean);
+  r.se_deg = std::sqrt(static_cast<double>(nb - 1) / static_cast<double>(nb) * ss);
+  return r;
+}
+
+void AddPairDeterminacy(std::vector<ReferenceQualityRow>& rows,
+                        const std::map<std::string, std::map<std::string, ErrorBlocks>>& blocks) {
+  auto sign = [](double x) { return (x > 0.0) - (x < 0.0); };
+  for (ReferenceQualityRow& row : rows) {
+    const auto trial = blocks.find(row.trial);
+    if (trial == blocks.end()) continue;
+    const size_t n = row.methods.size();
+    std::vector<const ErrorBlocks*> per_method(n);
+    for (size_t i = 0; i < n; ++i) {
+      const auto it = trial->second.find(row.methods[i]);
+      if (it == trial->second.end()) {
+        throw Error(row.trial + ": no error blocks for " + row.methods[i]);
+      }
+      per_method[i] = &it->second;
+    }
+    row.pairs_discordant = row.pairs_ordered = row.pairs_discordant_ordered = 0;
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t j = i + 1; j < n; ++j) {
+        const bool discordant = sign(row.rmse_optical[i] - row.rmse_optical[j]) !=
+                                sign(row.rmse_smoother[i] - row.rmse_smoother[j]);
+        const RmseDifference d = DifferenceOfRmse(*per_method[i], *per_method[j]);
+        const bool determined = std::abs(d.diff_deg) > kOrderedPairSe * d.se_deg;
+        row.pairs_discordant += discordant;
+        row.pairs_ordered += determined;
+        row.pairs_discordant_ordered += discordant && determined;
+      }
+    }
+  }
+}
+
 std::vector<ReferenceQualityRow> PaperReferenceQuality(const PaperEvaluation& e) {
   std::vector<ReferenceQualityRow> rows;
   if (std::find(e.methods.begin(), e.methods.end(), "smoother") == e.methods.end()) return rows;
@@ -162,13 +257,20 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
     head.push_back("|d| heading");
     head.push_back("|d| incl.");
   }
+  // Pair determinacy, when computed (AddPairDeterminacy): the mean row then holds totals.
+  const bool pairs = rows[0].pairs_discordant >= 0;
+  if (pairs) {
+    head.push_back("pairs ordered by trial");
+    head.push_back("discordant");
+    head.push_back("discordant ordered");
+  }
   for (const std::string& m : rows[0].methods) {
     head.push_back(m + " " + reference);
     head.push_back(m + " smoother");
   }
   TextTable table(head);
   double rho = 0.0, diff = 0.0, diff_heading = 0.0, diff_inclination = 0.0;
-  int n_rho = 0;
+  int n_rho = 0, total_pairs = 0, determined = 0, discordant = 0, discordant_determined = 0;
   for (const ReferenceQualityRow& r : rows) {
     std::vector<std::string> cells = {r.trial, FormatNumber(r.spearman_rho, 2),
                                       FormatNumber(r.mean_abs_diff_deg, 2)};
@@ -177,6 +279,16 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
       cells.push_back(FormatNumber(r.mean_abs_diff_inclination_deg, 2));
       diff_heading += r.mean_abs_diff_heading_deg;
       diff_inclination += r.mean_abs_diff_inclination_deg;
+    }
+    if (pairs) {
+      const size_t n = r.methods.size();
+      cells.push_back(std::to_string(r.pairs_ordered) + "/" + std::to_string(n * (n - 1) / 2));
+      cells.push_back(std::to_string(r.pairs_discordant));
+      cells.push_back(std::to_string(r.pairs_discordant_ordered));
+      total_pairs += static_cast<int>(n * (n - 1) / 2);
+      determined += r.pairs_ordered;
+      discordant += r.pairs_discordant;
+      discordant_determined += r.pairs_discordant_ordered;
     }
     for (size_t m = 0; m < r.methods.size(); ++m) {
       cells.push_back(FormatNumber(r.rmse_optical[m], 2));
@@ -195,6 +307,12 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
   if (parts) {
     mean.push_back(FormatNumber(diff_heading / rows.size(), 2));
     mean.push_back(FormatNumber(diff_inclination / rows.size(), 2));
+  }
+  if (pairs) {
+    mean[0] = "mean (pairs: total)";
+    mean.push_back(std::to_string(determined) + "/" + std::to_string(total_pairs));
+    mean.push_back(std::to_string(discordant));
+    mean.push_back(std::to_string(discordant_determined));
   }
   mean.resize(head.size());
   table.AddRow(mean);
@@ -216,6 +334,13 @@ nlohmann::json ToJson(const std::vector<ReferenceQualityRow>& rows) {
     if (std::isfinite(r.mean_abs_diff_heading_deg)) {
       row["mean_abs_diff_heading_deg"] = r.mean_abs_diff_heading_deg;
       row["mean_abs_diff_inclination_deg"] = r.mean_abs_diff_inclination_deg;
+    }
+    if (r.pairs_discordant >= 0) {
+      const size_t n = r.methods.size();
+      row["pairs"] = n * (n - 1) / 2;
+      row["pairs_ordered_by_trial"] = r.pairs_ordered;
+      row["pairs_discordant"] = r.pairs_discordant;
+      row["pairs_discordant_ordered_by_trial"] = r.pairs_discordant_ordered;
     }
     j.push_back(std::move(row));
   }

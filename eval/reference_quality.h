@@ -7,6 +7,7 @@
 #define MIMU_EVAL_REFERENCE_QUALITY_H_
 
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -55,7 +56,51 @@ struct ReferenceQualityRow {
   /// where the two references disagree. NaN for the paper's tests (scored on roll/pitch/yaw).
   double mean_abs_diff_heading_deg = std::numeric_limits<double>::quiet_NaN();
   double mean_abs_diff_inclination_deg = std::numeric_limits<double>::quiet_NaN();
+  /// Pair determinacy (AddPairDeterminacy; −1 when not computed). Of the n(n−1)/2 pairs of
+  /// methods: those the two references order differently (`pairs_discordant`), those whose
+  /// difference of total RMSE against the optical reference exceeds kOrderedPairSe jackknife
+  /// standard errors, i.e. whose order the trial itself determines (`pairs_ordered`), and
+  /// the discordant pairs among those (`pairs_discordant_ordered`).
+  int pairs_discordant = -1;
+  int pairs_ordered = -1;
+  int pairs_discordant_ordered = -1;
 };
+
+/// Squared total error (BROAD's 2·acos|w|, rad²) of one estimate against a reference, summed
+/// per block: the scored samples (mask nonzero and finite, reference finite; all when `mask` is
+/// empty) cut in time order into `blocks` contiguous blocks of equal count (±1), an estimate's
+/// non-finite samples skipped. The blocks depend on the reference and mask only, so that two
+/// estimates' blocks cover the same samples. Throws mimu::Error when sizes disagree, `blocks`
+/// < 2, or fewer scored samples than blocks.
+struct ErrorBlocks {
+  std::vector<double> sum_sq;  ///< per block, rad²
+  std::vector<int> count;      ///< samples summed per block
+};
+ErrorBlocks TotalErrorBlocks(const Trajectory& estimate, const Trajectory& reference,
+                             const VecX& mask, int blocks);
+
+/// RMSE_a − RMSE_b over all blocks, deg, and its delete-one-block jackknife standard error
+/// (Efron & Tibshirani, An Introduction to the Bootstrap, 1993, eq. 11.5), deg: leaving out
+/// one contiguous block at a time keeps the errors' correlation within a block. Throws
+/// mimu::Error when the block counts differ or a leave-one-out set is empty.
+struct RmseDifference {
+  double diff_deg = 0.0;
+  double se_deg = 0.0;
+};
+RmseDifference DifferenceOfRmse(const ErrorBlocks& a, const ErrorBlocks& b);
+
+/// A pair of methods counts as ordered by the trial when its RMSE difference exceeds this many
+/// jackknife standard errors (2: about a 95 % two-sided interval).
+inline constexpr double kOrderedPairSe = 2.0;
+/// Default blocks for the jackknife: 10 contiguous blocks, 10–40 s each on BROAD's trials.
+inline constexpr int kPairBlocks = 10;
+
+/// Fills each row's pair determinacy from the methods' error blocks against the optical
+/// reference, `blocks[trial][method]` (the row's methods must all be there; rows whose trial
+/// is absent are left at −1). Discordant: the optical and smoother RMSEs order the pair
+/// differently (an exact tie in one list and not the other counts as discordant).
+void AddPairDeterminacy(std::vector<ReferenceQualityRow>& rows,
+                        const std::map<std::string, std::map<std::string, ErrorBlocks>>& blocks);
 
 /// One row per trial from runs scored against the optical reference (`optical`, aligned
 /// figures when `aligned`) and the same methods scored against the smoother (`smoother`,

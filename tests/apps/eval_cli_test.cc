@@ -180,6 +180,26 @@ TEST_F(EvalCliTest, EvaluateBroadReferenceQualityOnOneTrial) {
   EXPECT_LE(std::abs(q["spearman_rho"].get<double>()), 1.0);
   EXPECT_GT(q["mean_abs_diff_deg"].get<double>(), 0.0);
   EXPECT_TRUE(q["methods"].contains("mahony"));
+  // Pair determinacy: three filters make three pairs; the discordant ones recounted from the
+  // two RMSEs in the same JSON.
+  ASSERT_EQ(q["pairs"], 3);
+  const char* f[] = {"iecf", "ekf", "mahony"};
+  int discordant = 0;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = a + 1; b < 3; ++b) {
+      const nlohmann::json &ma = q["methods"][f[a]], &mb = q["methods"][f[b]];
+      const bool optical = ma["total_rmse_optical_deg"].get<double>() <
+                           mb["total_rmse_optical_deg"].get<double>();
+      const bool smoother = ma["total_rmse_smoother_deg"].get<double>() <
+                            mb["total_rmse_smoother_deg"].get<double>();
+      discordant += optical != smoother;
+    }
+  }
+  EXPECT_EQ(q["pairs_discordant"], discordant);
+  EXPECT_LE(q["pairs_discordant_ordered_by_trial"].get<int>(), discordant);
+  EXPECT_GE(q["pairs_ordered_by_trial"].get<int>(), 0);
+  EXPECT_LE(q["pairs_ordered_by_trial"].get<int>(), 3);
+  EXPECT_NE(r.out.find("pairs ordered by trial"), std::string::npos) << r.out;
   // One filter cannot be ranked.
   const RunResult one = RunMimu(dir_, "evaluate broad --dir '" + mimu::testing::BroadDir() +
                                           "' --trials 07_ --methods ekf --reference smoother");

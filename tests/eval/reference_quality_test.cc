@@ -8,6 +8,7 @@
 
 #include "core/conventions.h"
 #include "core/error.h"
+#include "eval/metrics.h"
 #include "sim/scenarios.h"
 
 namespace mimu::eval {
@@ -83,6 +84,96 @@ TEST(WithSmootherReferenceTest, KeepsTheMovementMaskAndChecksTheLength) {
   EXPECT_EQ(s.reference.q_wxyz(2, 1), 1.0);
   smoothed.Resize(3);
   EXPECT_THROW(WithSmootherReference(trial, smoothed), Error);
+}
+
+// Hand case: the reference is the identity and the estimate turns about z by a known angle per
+// sample, so each sample's total error is that angle. Seven scored samples (of nine: one
+// excluded by the mask, one by a NaN reference row) cut into 3 blocks in time order, sample i
+// of the scored ones in block ⌊3i/7⌋ (3, 2, 2); the estimate's NaN sample is skipped without
+// moving the blocks.
+TEST(TotalErrorBlocksTest, EqualCountBlocksOverTheScoredSamples) {
+  const int n = 9;
+  Trajectory ref, est;
+  ref.Resize(n);
+  est.Resize(n);
+  const double angle[n] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9};
+  for (int k = 0; k < n; ++k) {
+    ref.t[k] = est.t[k] = 0.01 * k;
+    ref.set_q(k, Quat::Identity());
+    est.set_q(k, Quat(Eigen::AngleAxisd(angle[k], Vec3::UnitZ())));
+  }
+  VecX mask = VecX::Ones(n);
+  mask[0] = 0.0;                                            // not scored
+  ref.q_wxyz.row(4).setConstant(std::nan(""));              // a gap in the reference
+  est.q_wxyz.row(8).setConstant(std::nan(""));              // the estimate's own NaN
+  // Scored: samples 1, 2, 3, 5, 6, 7, 8 -> blocks {1, 2, 3}, {5, 6}, {7, 8}.
+  const ErrorBlocks b = TotalErrorBlocks(est, ref, mask, 3);
+  ASSERT_EQ(b.sum_sq.size(), 3u);
+  EXPECT_EQ(b.count, (std::vector<int>{3, 2, 1}));  // sample 8 skipped
+  EXPECT_NEAR(b.sum_sq[0], 0.04 + 0.09 + 0.16, 1e-12);
+  EXPECT_NEAR(b.sum_sq[1], 0.36 + 0.49, 1e-12);
+  EXPECT_NEAR(b.sum_sq[2], 0.64, 1e-12);
+  // The blocks hold the samples ScoreOrientation scores: the same total RMSE.
+  const OrientationMetrics m = ScoreOrientation(est, ref, mask, MatX3::Zero(n, 3));
+  EXPECT_NEAR(std::sqrt((0.29 + 0.85 + 0.64) / 6.0) * kRadToDeg, m.all.total_deg, 1e-9);
+  EXPECT_THROW(TotalErrorBlocks(est, ref, mask, 1), Error);
+  EXPECT_THROW(TotalErrorBlocks(est, ref, mask, 8), Error);  // 7 scored samples
+  EXPECT_THROW(TotalErrorBlocks(est, ref, VecX::Ones(n - 1), 3), Error);
+}
+
+TEST(DifferenceOfRmseTest, HandDerivedJackknife) {
+  // a: errors 2 and 0 rad in two blocks, b: 1 and 1. RMSE √2 against 1; leaving out block 1
+  // gives 0 − 1, leaving out block 2 gives 2 − 1: SE = √((2 − 1)/2 · (1 + 1)) = 1 rad.
+  const ErrorBlocks a{{4.0, 0.0}, {1, 1}}, b{{1.0, 1.0}, {1, 1}};
+  const RmseDifference d = DifferenceOfRmse(a, b);
+  EXPECT_NEAR(d.diff_deg, (std::sqrt(2.0) - 1.0) * kRadToDeg, 1e-9);
+  EXPECT_NEAR(d.se_deg, kRadToDeg, 1e-9);
+  // Every block alike: the difference is the same whichever block is left out, SE 0.
+  const ErrorBlocks c{{1.0, 1.0, 1.0}, {1, 1, 1}}, h{{0.25, 0.25, 0.25}, {1, 1, 1}};
+  const RmseDifference e = DifferenceOfRmse(c, h);
+  EXPECT_NEAR(e.diff_deg, 0.5 * kRadToDeg, 1e-9);
+  EXPECT_NEAR(e.se_deg, 0.0, 1e-9);
+  EXPECT_THROW(DifferenceOfRmse(a, c), Error);                               // 2 against 3 blocks
+  EXPECT_THROW(DifferenceOfRmse(ErrorBlocks{{1.0, 0.0}, {1, 0}}, b), Error);  // empty leave-out
+}
+
+// Three methods: x is well below y and z (0.61 and 0.72 rad against 2 SE of 0.41 and 0.48 rad:
+// ordered by the trial); y and z alternate block by block, 0.12 rad apart in RMSE against an
+// SE of 0.45 rad (not ordered). The
+// smoother swaps y and z (discordant, not ordered), then also x and y (discordant, ordered).
+TEST(AddPairDeterminacyTest, CountsDiscordantPairsTheTrialOrders) {
+  const ErrorBlocks x{{0.01, 0.01, 0.01, 0.01}, {1, 1, 1, 1}};
+  const ErrorBlocks y{{1.0, 0.0, 1.0, 0.0}, {1, 1, 1, 1}};    // RMSE √0.5 = 0.707 rad
+  const ErrorBlocks z{{0.0, 1.36, 0.0, 1.36}, {1, 1, 1, 1}};  // RMSE √0.68 = 0.825 rad
+  std::map<std::string, std::map<std::string, ErrorBlocks>> blocks;
+  blocks["trial"] = {{"x", x}, {"y", y}, {"z", z}};
+  ReferenceQualityRow row;
+  row.trial = "trial";
+  row.methods = {"x", "y", "z"};
+  row.rmse_optical = {0.1 * kRadToDeg, std::sqrt(0.5) * kRadToDeg, std::sqrt(0.68) * kRadToDeg};
+  row.rmse_smoother = {0.1, 0.9, 0.8};  // y and z swapped
+  ReferenceQualityRow other = row;
+  other.trial = "other";  // no blocks: left as not computed
+  std::vector<ReferenceQualityRow> rows = {row, other};
+  AddPairDeterminacy(rows, blocks);
+  EXPECT_EQ(rows[0].pairs_ordered, 2);  // (x, y) and (x, z)
+  EXPECT_EQ(rows[0].pairs_discordant, 1);
+  EXPECT_EQ(rows[0].pairs_discordant_ordered, 0);
+  EXPECT_EQ(rows[1].pairs_discordant, -1);
+  rows[0].rmse_smoother = {1.0, 0.9, 0.8};  // x now last: (x, y) and (x, z) discordant too
+  AddPairDeterminacy(rows, blocks);
+  EXPECT_EQ(rows[0].pairs_discordant, 3);
+  EXPECT_EQ(rows[0].pairs_discordant_ordered, 2);
+  const nlohmann::json j = ToJson(rows);
+  EXPECT_EQ(j[0]["pairs"], 3);
+  EXPECT_EQ(j[0]["pairs_ordered_by_trial"], 2);
+  EXPECT_EQ(j[0]["pairs_discordant_ordered_by_trial"], 2);
+  EXPECT_FALSE(j[1].contains("pairs"));
+  const std::string table = FormatReferenceQuality(rows);
+  EXPECT_NE(table.find("pairs ordered by trial"), std::string::npos) << table;
+  EXPECT_NE(table.find("2/3"), std::string::npos) << table;
+  blocks["trial"].erase("z");
+  EXPECT_THROW(AddPairDeterminacy(rows, blocks), Error);
 }
 
 // The simulator's alignment log (rotation about every axis, rest at both ends, clean field) as
