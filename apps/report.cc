@@ -28,9 +28,13 @@ void Run(const ReportOptions& o) {
     imu = io::CalibrationFromJson(io::ReadJsonFile(o.calibration), o.calibration).Apply(imu);
   }
   const Trajectory tr = io::ReadTrajectoryCsv(o.trajectory);
+  CheckCsvEnd(o.trajectory, tr.size(), o.strict);
   const nlohmann::json summary = o.summary.empty() ? nlohmann::json() : io::ReadJsonFile(o.summary);
   std::unique_ptr<io::CsvTable> cov;
-  if (!o.covariance.empty()) cov = std::make_unique<io::CsvTable>(io::ReadCsv(o.covariance));
+  if (!o.covariance.empty()) {
+    cov = std::make_unique<io::CsvTable>(io::ReadCsv(o.covariance));
+    CheckCsvEnd(o.covariance, cov->rows(), o.strict);
+  }
   std::vector<eval::report::Section> sections;
   try {
     sections = eval::TrajectoryReportSections(tr, imu, summary, cov.get());

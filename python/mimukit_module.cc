@@ -254,6 +254,27 @@ py::dict ImuToPy(const ImuLog& log) {
   return d;
 }
 
+/// Plausibility findings as the CLI reports them (apps/commands.h ReadImuChecked, CheckCsvEnd):
+/// each a mimukit.ImuCheckWarning, or under `strict` an error naming the first.
+void ReportFindings(const std::vector<std::string>& findings, bool strict) {
+  if (strict && !findings.empty()) {
+    throw Error(
+        findings.front() +
+        (findings.size() > 1 ? " (and " + std::to_string(findings.size() - 1) + " more)" : "") +
+        "; refused under strict=True");
+  }
+  for (const std::string& f : findings) {
+    if (PyErr_WarnEx(g_imu_warning_class, f.c_str(), 1) != 0) throw py::error_already_set();
+  }
+}
+
+/// A trajectory or mocap CSV's file finding (its last line without a newline), reported.
+void CheckCsvEnd(const std::string& path, int rows, bool strict) {
+  const std::string finding = DescribeUnterminatedCsv(path, rows);
+  ReportFindings(finding.empty() ? std::vector<std::string>{} : std::vector<std::string>{finding},
+                 strict);
+}
+
 /// An IMU log from a path (io::ReadImuAny) or a dict, checked as the CLI's ReadImuChecked
 /// (apps/commands.h): each finding a mimukit.ImuCheckWarning, or under `strict` an error.
 /// `label` becomes the source name in messages (the path when a path is given).
@@ -269,22 +290,18 @@ ImuLog ImuArg(const py::handle& o, const std::string& name, bool strict, std::st
     log = ImuFromDict(o, name);
     findings = CheckImuLog(log, *label);
   }
-  if (strict && !findings.empty()) {
-    throw Error(
-        findings.front() +
-        (findings.size() > 1 ? " (and " + std::to_string(findings.size() - 1) + " more)" : "") +
-        "; refused under strict=True");
-  }
-  for (const std::string& f : findings) {
-    if (PyErr_WarnEx(g_imu_warning_class, f.c_str(), 1) != 0) throw py::error_already_set();
-  }
+  ReportFindings(findings, strict);
   return log;
 }
 
-Trajectory TrajectoryArg(const py::handle& o, const std::string& where, std::string* label) {
+/// A trajectory from a path (checked as the CLI's CheckCsvEnd) or a dict.
+Trajectory TrajectoryArg(const py::handle& o, const std::string& where, bool strict,
+                         std::string* label) {
   if (py::isinstance<py::str>(o)) {
     *label = o.cast<std::string>();
-    return io::ReadTrajectoryCsv(*label);
+    Trajectory traj = io::ReadTrajectoryCsv(*label);
+    CheckCsvEnd(*label, traj.size(), strict);
+    return traj;
   }
   *label = where;
   const py::dict d = DictArg(o, where, {}, true);
@@ -319,10 +336,14 @@ py::dict TrajectoryToPy(const Trajectory& traj) {
   return d;
 }
 
-MocapLog MocapArg(const py::handle& o, const std::string& where, std::string* label) {
+/// A mocap log from a path (checked as the CLI's CheckCsvEnd) or a dict.
+MocapLog MocapArg(const py::handle& o, const std::string& where, bool strict,
+                  std::string* label) {
   if (py::isinstance<py::str>(o)) {
     *label = o.cast<std::string>();
-    return io::ReadMocapCsv(*label);
+    MocapLog log = io::ReadMocapCsv(*label);
+    CheckCsvEnd(*label, static_cast<int>(log.t.size()), strict);
+    return log;
   }
   *label = where;
   const py::dict d = DictArg(o, where, {"t", "q_wxyz", "markers"}, false);
@@ -378,11 +399,18 @@ Calibration CalibrationArg(const py::handle& o) {
 // ---------------------------------------------------------------------------------------------
 // The bindings (apps/<subcommand>.cc each)
 
-py::dict ReadImu(const std::string& path) { return ImuToPy(io::ReadImuAny(path)); }
-py::dict ReadTrajectory(const std::string& path) {
-  return TrajectoryToPy(io::ReadTrajectoryCsv(path));
+py::dict ReadImu(const std::string& path, bool strict) {
+  std::string label;
+  return ImuToPy(ImuArg(py::str(path), "imu", strict, &label));
 }
-py::dict ReadMocap(const std::string& path) { return MocapToPy(io::ReadMocapCsv(path)); }
+py::dict ReadTrajectory(const std::string& path, bool strict) {
+  std::string label;
+  return TrajectoryToPy(TrajectoryArg(py::str(path), "trajectory", strict, &label));
+}
+py::dict ReadMocap(const std::string& path, bool strict) {
+  std::string label;
+  return MocapToPy(MocapArg(py::str(path), "mocap", strict, &label));
+}
 
 /// apps/convert.cc's reading.
 py::dict ReadBroad(const std::string& path, int first_sample, int num_samples) {
@@ -548,14 +576,14 @@ py::dict Align(const py::object& imu, const py::object& mocap, const py::object&
           "trajectory on the IMU timestamps)");
     }
     std::string traj_label;
-    traj = TrajectoryArg(world_trajectory, "world_trajectory", &traj_label);
+    traj = TrajectoryArg(world_trajectory, "world_trajectory", strict, &traj_label);
   } else if (!world_trajectory.is_none()) {
     throw Error("world_trajectory is only read with world_source 'from-trajectory'");
   }
   std::string imu_label, mocap_label;
   ImuLog log = ImuArg(imu, "imu", strict, &imu_label);
   if (!calibration.is_none()) log = CalibrationArg(calibration).Apply(log);
-  const MocapLog m = MocapArg(mocap, "mocap", &mocap_label);
+  const MocapLog m = MocapArg(mocap, "mocap", strict, &mocap_label);
   calib::AlignmentResult r;
   {
     py::gil_scoped_release release;
@@ -571,8 +599,8 @@ py::dict Score(const py::object& estimate, const py::object& reference, const py
                const std::string& mask_name, bool remove_heading_offset, bool remove_time_offset,
                bool aligned, bool strict) {
   eval::ScoreRequest q;
-  q.estimate = TrajectoryArg(estimate, "estimate", &q.estimate_name);
-  q.reference = TrajectoryArg(reference, "reference", &q.reference_name);
+  q.estimate = TrajectoryArg(estimate, "estimate", strict, &q.estimate_name);
+  q.reference = TrajectoryArg(reference, "reference", strict, &q.reference_name);
   ImuLog log;
   if (!imu.is_none()) {
     log = ImuArg(imu, "imu", strict, &q.imu_name);
@@ -622,21 +650,25 @@ Data:
 * calibration: a calib.json dict (as calibrate() returns) or its path.
 
 Errors in the input raise mimukit.Error (a ValueError and a RuntimeError) with the message the
-CLI prints after "mimu: error: ". An IMU log's plausibility findings (units, gaps, saturation)
-are issued as mimukit.ImuCheckWarning, or raise with strict=True (the CLI's --strict).
+CLI prints after "mimu: error: ". An IMU log's plausibility findings (units, gaps, saturation),
+and any CSV input whose last line has no newline (cut short?), are issued as
+mimukit.ImuCheckWarning, or raise with strict=True (the CLI's --strict).
 )";
 
 constexpr char kReadImuDoc[] =
     R"(The IMU log dict of an imu.csv or of the IMU part of a BROAD .mat (t_k = k / sampling_rate), read
-as `mimu`'s --input.)";
+and checked as `mimu`'s --input: plausibility findings (units, gaps, saturation, a last line
+without a newline) are mimukit.ImuCheckWarning, or raise with strict=True.)";
 
 constexpr char kReadTrajectoryDoc[] =
     R"(The trajectory dict of a trajectory CSV (t, qw..qz, optional gyr_bias_x..z, named columns), read
-as `mimu score` reads it.)";
+as `mimu score` reads it: a last line without a newline (cut short?) is a
+mimukit.ImuCheckWarning, or raises with strict=True.)";
 
 constexpr char kReadMocapDoc[] =
     R"(The mocap log dict of a mocap CSV (t, optional qw..qz, optional m<k>_x/_y/_z), read as
-`mimu align --mocap` reads it.)";
+`mimu align --mocap` reads it: a last line without a newline is a mimukit.ImuCheckWarning, or
+raises with strict=True.)";
 
 constexpr char kReadBroadDoc[] =
     R"(A BROAD trial (.mat; Laidig et al. 2021, CC BY 4.0) as `mimu convert` reads it:
@@ -719,7 +751,8 @@ PYBIND11_MODULE(_mimukit, m) {
   m.add_object("Error", py::handle(g_error_class));
   g_imu_warning_class = PyErr_NewExceptionWithDoc(
       "mimukit.ImuCheckWarning",
-      "A plausibility finding on an IMU log (unit, gap, saturation); strict=True refuses the log.",
+      "A plausibility finding on an input (an IMU log's unit, gap or saturation; a CSV whose "
+      "last line has no newline); strict=True refuses the input.",
       PyExc_UserWarning, nullptr);
   m.add_object("ImuCheckWarning", py::handle(g_imu_warning_class));
   py::register_exception_translator([](std::exception_ptr p) {
@@ -734,9 +767,10 @@ PYBIND11_MODULE(_mimukit, m) {
   m.attr("FILTER_METHODS") = filters::FilterMethodNames(filters::FilterMethods());
   m.attr("SCENARIOS") = sim::ScenarioNames();
 
-  m.def("read_imu", &ReadImu, kReadImuDoc, py::arg("path"));
-  m.def("read_trajectory", &ReadTrajectory, kReadTrajectoryDoc, py::arg("path"));
-  m.def("read_mocap", &ReadMocap, kReadMocapDoc, py::arg("path"));
+  m.def("read_imu", &ReadImu, kReadImuDoc, py::arg("path"), py::arg("strict") = false);
+  m.def("read_trajectory", &ReadTrajectory, kReadTrajectoryDoc, py::arg("path"),
+        py::arg("strict") = false);
+  m.def("read_mocap", &ReadMocap, kReadMocapDoc, py::arg("path"), py::arg("strict") = false);
   m.def("read_broad", &ReadBroad, kReadBroadDoc, py::arg("path"), py::arg("first_sample") = 0,
         py::arg("num_samples") = 0);
   m.def("simulate", &Simulate, kSimulateDoc, py::arg("scenario"), py::arg("seed") = 1,

@@ -100,3 +100,37 @@ def test_a_cut_short_csv_warns_as_in_the_cli(tmp_path):
         mimukit.filter(str(cut), "mahony")
     assert [str(w.message) for w in caught if w.category is mimukit.ImuCheckWarning] == \
         cli_warnings
+
+
+def test_cut_short_trajectory_and_imu_files_warn_or_raise_as_in_the_cli(tmp_path):
+    """A trajectory CSV without its last line end warns in read_trajectory and score with the
+    CLI's text (`mimu score` prints it as a warning), and raises under strict=True; read_imu
+    checks its file as the CLI's --input does."""
+    ref = (EXCERPT_DIR / "reference.csv").read_text()
+    cut = tmp_path / "ref_cut.csv"
+    cut.write_text(ref[:-1])
+    r = run_mimu("score", "--estimate", EXCERPT_DIR / "reference.csv", "--reference", cut)
+    cli_warnings = [l[len("warning: "):] for l in r.stderr.splitlines()
+                    if l.startswith("warning: ")]
+    assert len(cli_warnings) == 1 and "does not end with a newline" in cli_warnings[0]
+
+    def warned(call):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            call()
+        return [str(w.message) for w in caught if w.category is mimukit.ImuCheckWarning]
+
+    assert warned(lambda: mimukit.read_trajectory(str(cut))) == cli_warnings
+    assert warned(lambda: mimukit.score(str(EXCERPT_DIR / "reference.csv"), str(cut))) == \
+        cli_warnings
+    assert warned(lambda: mimukit.read_trajectory(str(EXCERPT_DIR / "reference.csv"))) == []
+    with pytest.raises(mimukit.Error, match="does not end with a newline.*; refused under strict=True"):
+        mimukit.read_trajectory(str(cut), strict=True)
+    with pytest.raises(mimukit.Error, match="does not end with a newline.*; refused under strict=True"):
+        mimukit.score(str(EXCERPT_DIR / "reference.csv"), str(cut), strict=True)
+    imu_cut = tmp_path / "imu_cut.csv"
+    imu_cut.write_text((EXCERPT_DIR / "imu.csv").read_text()[:-1])
+    assert any("does not end with a newline" in w
+               for w in warned(lambda: mimukit.read_imu(str(imu_cut))))
+    with pytest.raises(mimukit.Error, match="refused under strict"):
+        mimukit.read_imu(str(imu_cut), strict=True)

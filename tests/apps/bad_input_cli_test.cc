@@ -526,11 +526,18 @@ TEST_F(BadInputCliTest, CutShortTrajectoryAndMocapCsvsWarnOrRefuseUnderStrict) {
       "score --estimate " + P("truth.csv") + " --reference " + P("truth_cut.csv");
   const std::string align = "align --imu " + P("imu.csv") + " --mocap " + P("mocap_cut.csv") +
                             " --calibration " + P("truth.json") + " --out " + P("out.json");
-  ExpectRefusals({{score + " --strict", traj_finding}, {align + " --strict", mocap_finding}},
-                 {"out.json"});
-  const RunResult r = RunMimu(*dir_, score);
-  EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("warning: " + traj_finding), std::string::npos) << r.err;
+  const std::string report = "report --trajectory " + P("truth_cut.csv") + " --imu " +
+                             P("imu.csv") + " --out " + P("out.html");
+  ExpectRefusals({{score + " --strict", traj_finding},
+                  {align + " --strict", mocap_finding},
+                  {report + " --strict", traj_finding}},
+                 {"out.json", "out.html"});
+  for (const std::string& command : {score, report}) {
+    const RunResult r = RunMimu(*dir_, command);
+    EXPECT_EQ(r.code, 0) << command << "\n" << r.err;
+    EXPECT_NE(r.err.find("warning: " + traj_finding), std::string::npos) << r.err;
+  }
+  EXPECT_TRUE(std::filesystem::exists(Path("out.html")));
 }
 
 }  // namespace
