@@ -5,7 +5,13 @@
 // inclination <= 0.45 deg, no trial worse than VQF's total + 0.3 deg.
 //
 //   broad_smoother [--trials SUBSTRING] [--params SMOOTHER.json] [--runs N] [--hard-iron]
-//                  [--diagnostics] [--json OUT]
+//                  [--diagnostics] [--add-hard-iron BX,BY,BZ] [--json OUT]
+//
+// --add-hard-iron adds a constant offset (µT, sensor frame) to every trial's magnetometer
+// before smoothing (the scores stay against the unchanged reference; the VQF columns are of the
+// unchanged data): a robustness test of the self-calibration against a calibrated sensor that
+// gains a hard iron, e.g. −1.43,0.67,−1.79, the phone of 27_disturbed_phone_vibration_B
+// (its rest field in the optical frame minus the undisturbed trials', in the sensor frame).
 //
 // --diagnostics adds three tables that are not scores:
 //  - timing: the RMSE with the estimate read 1 sample early (q_{k-1} against reference k) and
@@ -76,7 +82,16 @@ struct Options {
   std::string trials, params, json;
   int runs = 3;
   bool hard_iron = false, diagnostics = false;
+  std::vector<double> add_hard_iron;  ///< --add-hard-iron: µT, sensor frame (empty: none)
 };
+
+/// The trial with `offset` added to every magnetometer reading (--add-hard-iron).
+mimu::io::BroadTrial WithAddedHardIron(const mimu::io::BroadTrial& trial,
+                                       const mimu::Vec3& offset) {
+  mimu::io::BroadTrial t = trial;
+  t.imu.mag.rowwise() += offset.transpose();
+  return t;
+}
 
 /// One trial smoothed `runs` times: the first run's result, the median wall time.
 struct TrialRun {
@@ -216,9 +231,10 @@ void PrintVerdicts(const mimu::eval::OrientationMetrics& mean, size_t trials,
 /// --hard-iron on one trial: the joint estimate off and on, and the reference-orientation fit
 /// applied as a calibration. Returns its JSON.
 nlohmann::json HardIronTrial(const std::string& path, const std::string& hard_iron_trial,
-                             const mimu::smoother::SmootherParams& params, int runs) {
+                             const mimu::smoother::SmootherParams& params, int runs,
+                             const mimu::Vec3& added) {
   nlohmann::json jhard;
-  const mimu::io::BroadTrial trial = mimu::io::ReadBroadMat(path);
+  const mimu::io::BroadTrial trial = WithAddedHardIron(mimu::io::ReadBroadMat(path), added);
   mimu::eval::TextTable h(
       {"hard iron", "total", "heading", "incl.", "hard iron [uT]", "runtime [s]"});
   auto add_row = [&](const std::string& label, const std::string& key, const TrialRun& r,
@@ -285,19 +301,34 @@ int Run(const Options& o) {
                        : mimu::io::ParamsFromJson<mimu::smoother::SmootherParams>(
                              mimu::io::ReadJsonFile(o.params), o.params + ": smoother params");
   const std::string dir = mimu::eval::DefaultBroadDir();
+  if (!o.add_hard_iron.empty() && o.add_hard_iron.size() != 3) {
+    throw mimu::Error("--add-hard-iron needs three numbers BX,BY,BZ (uT)");
+  }
+  const mimu::Vec3 added = o.add_hard_iron.empty()
+                               ? mimu::Vec3::Zero()
+                               : mimu::Vec3(o.add_hard_iron[0], o.add_hard_iron[1],
+                                            o.add_hard_iron[2]);
 
   std::cout << "Smoother on BROAD (" << dir << "): RMSE in deg over movement == 1, as given; "
             << "runtime = median of " << o.runs << " run(s), wall clock, num_threads "
             << params.solver.num_threads << "\n"
             << "Offline VQF: ../shared/broad/README.md 'Reference figures on these files' "
                "(Laidig & Seel 2023 C++ implementation, default parameters, 9-axis)\n"
-            << "BROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0\n\n";
+            << "BROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0\n";
+  if (!added.isZero()) {
+    std::cout << "--add-hard-iron: [" << FormatNumber(added.x(), 2) << ", "
+              << FormatNumber(added.y(), 2) << ", " << FormatNumber(added.z(), 2)
+              << "] uT added to every magnetometer reading (sensor frame); the VQF columns "
+                 "are of the unchanged data\n";
+  }
+  std::cout << "\n";
   std::vector<TrialRun> runs;
   mimu::eval::BroadRunOptions options;
   options.path_contains = o.trials;
   const mimu::eval::BroadRunResult broad = mimu::eval::RunBroad(
       dir, "smoother",
-      [&](const mimu::io::BroadTrial& trial) {
+      [&](const mimu::io::BroadTrial& given) {
+        const mimu::io::BroadTrial trial = WithAddedHardIron(given, added);
         runs.push_back(SmoothTrial(trial, params, o.runs));
         if (o.diagnostics) {
           runs.back().diagnostics = mimu::eval::DiagnoseBroadTrial(trial, runs.back().trajectory);
@@ -327,7 +358,7 @@ int Run(const Options& o) {
       jhard_all[hard_iron_trial] = {{"skipped", "not found: " + path}};
       continue;
     }
-    jhard_all[hard_iron_trial] = HardIronTrial(path, hard_iron_trial, params, o.runs);
+    jhard_all[hard_iron_trial] = HardIronTrial(path, hard_iron_trial, params, o.runs, added);
   }
 
   if (!o.json.empty()) {
@@ -335,6 +366,7 @@ int Run(const Options& o) {
     for (const TrialRun& r : runs) names.push_back(r.name);
     nlohmann::json j = {{"dir", dir},
                         {"params", mimu::io::WriteParams(params)},
+                        {"added_hard_iron_uT", {added.x(), added.y(), added.z()}},
                         {"trials", jtrials},
                         {"mean", broad.mean.ToJson()},
                         {"vqf_offline_mean", VqfJson(mimu::eval::OfflineVqfMeanOver(names))}};
@@ -356,6 +388,11 @@ int main(int argc, char** argv) {
   app.add_flag("--hard-iron", o.hard_iron,
                "also smooth the hard-iron trials with the joint estimate off and on");
   app.add_flag("--diagnostics", o.diagnostics, "add the timing, IMU lag and initial-rest tables");
+  app.add_option("--add-hard-iron", o.add_hard_iron,
+                 "add this offset (uT, sensor frame: BX,BY,BZ) to every trial's magnetometer "
+                 "before smoothing")
+      ->delimiter(',')
+      ->expected(3);
   app.add_option("--json", o.json, "write every figure to this JSON file");
   CLI11_PARSE(app, argc, argv);
   try {
