@@ -5,6 +5,7 @@
 // Method dispatch, runners and tables are in eval/ (estimators.h, broad_runner.h,
 // paper_tests.h, tables.h).
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -167,10 +168,18 @@ void RunBroadCommand(const BroadCliOptions& o) {
   // method -> blocks), for the pair determinacy of the reference-quality rows.
   using BlockMap = std::map<std::string, std::map<std::string, eval::ErrorBlocks>>;
   BlockMap blocks_given, blocks_aligned;
+  // A trial whose movement phase has fewer scored samples than blocks gets none: its row's
+  // pair columns read "-" (the scores themselves are not affected).
   auto keep_blocks = [&mutex](BlockMap& into, const io::BroadTrial& t, const std::string& method,
                               const Trajectory& e) {
-    eval::ErrorBlocks b = eval::TotalErrorBlocks(
-        e, t.reference, eval::MovementMask(t.reference, t.name), eval::kPairBlocks);
+    const VecX movement = eval::MovementMask(t.reference, t.name);
+    int scored = 0;
+    for (int k = 0; k < t.reference.size(); ++k) {
+      scored += movement[k] != 0.0 && std::isfinite(movement[k]) &&
+                t.reference.q_wxyz.row(k).allFinite();
+    }
+    if (scored < eval::kPairBlocks) return;
+    eval::ErrorBlocks b = eval::TotalErrorBlocks(e, t.reference, movement, eval::kPairBlocks);
     std::lock_guard<std::mutex> lock(mutex);
     into[t.name][method] = std::move(b);
   };

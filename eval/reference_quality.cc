@@ -168,9 +168,10 @@ RmseDifference DifferenceOfRmse(const ErrorBlocks& a, const ErrorBlocks& b) {
     na += a.count[j];
     nb_samples += b.count[j];
   }
+  // An empty set (an estimate with no finite sample there) has no RMSE: NaN, never ordered.
   auto rmse_deg = [](double sum, int count) {
-    if (count <= 0) throw Error("RMSE difference: a leave-one-block-out set is empty");
-    return std::sqrt(sum / count) * kRadToDeg;
+    return count > 0 ? std::sqrt(sum / count) * kRadToDeg
+                     : std::numeric_limits<double>::quiet_NaN();
   };
   RmseDifference r;
   r.diff_deg = rmse_deg(sa, na) - rmse_deg(sb, nb_samples);
@@ -257,8 +258,11 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
     head.push_back("|d| heading");
     head.push_back("|d| incl.");
   }
-  // Pair determinacy, when computed (AddPairDeterminacy): the mean row then holds totals.
-  const bool pairs = rows[0].pairs_discordant >= 0;
+  // Pair determinacy, when computed for some row (AddPairDeterminacy): the mean row then holds
+  // the totals over the rows that have it.
+  const bool pairs = std::any_of(rows.begin(), rows.end(), [](const ReferenceQualityRow& r) {
+    return r.pairs_discordant >= 0;
+  });
   if (pairs) {
     head.push_back("pairs ordered by trial");
     head.push_back("discordant");
@@ -280,7 +284,9 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
       diff_heading += r.mean_abs_diff_heading_deg;
       diff_inclination += r.mean_abs_diff_inclination_deg;
     }
-    if (pairs) {
+    if (pairs && r.pairs_discordant < 0) {
+      cells.insert(cells.end(), {"-", "-", "-"});  // not computed for this trial
+    } else if (pairs) {
       const size_t n = r.methods.size();
       cells.push_back(std::to_string(r.pairs_ordered) + "/" + std::to_string(n * (n - 1) / 2));
       cells.push_back(std::to_string(r.pairs_discordant));

@@ -81,8 +81,9 @@ ErrorBlocks TotalErrorBlocks(const Trajectory& estimate, const Trajectory& refer
 
 /// RMSE_a − RMSE_b over all blocks, deg, and its delete-one-block jackknife standard error
 /// (Efron & Tibshirani, An Introduction to the Bootstrap, 1993, eq. 11.5), deg: leaving out
-/// one contiguous block at a time keeps the errors' correlation within a block. Throws
-/// mimu::Error when the block counts differ or a leave-one-out set is empty.
+/// one contiguous block at a time keeps the errors' correlation within a block. NaN where a
+/// set holds no sample (such a pair is never counted as ordered). Throws mimu::Error when the
+/// block counts differ.
 struct RmseDifference {
   double diff_deg = 0.0;
   double se_deg = 0.0;
@@ -97,7 +98,7 @@ inline constexpr int kPairBlocks = 10;
 
 /// Fills each row's pair determinacy from the methods' error blocks against the optical
 /// reference, `blocks[trial][method]` (the row's methods must all be there; rows whose trial
-/// is absent are left at −1). Discordant: the optical and smoother RMSEs order the pair
+/// is absent, e.g. a movement phase shorter than the blocks, are left at −1 and shown as "-"). Discordant: the optical and smoother RMSEs order the pair
 /// differently (an exact tie in one list and not the other counts as discordant).
 void AddPairDeterminacy(std::vector<ReferenceQualityRow>& rows,
                         const std::map<std::string, std::map<std::string, ErrorBlocks>>& blocks);

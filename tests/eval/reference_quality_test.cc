@@ -134,7 +134,10 @@ TEST(DifferenceOfRmseTest, HandDerivedJackknife) {
   EXPECT_NEAR(e.diff_deg, 0.5 * kRadToDeg, 1e-9);
   EXPECT_NEAR(e.se_deg, 0.0, 1e-9);
   EXPECT_THROW(DifferenceOfRmse(a, c), Error);                               // 2 against 3 blocks
-  EXPECT_THROW(DifferenceOfRmse(ErrorBlocks{{1.0, 0.0}, {1, 0}}, b), Error);  // empty leave-out
+  // An estimate with no sample once block 1 is left out: no RMSE there, so no SE either.
+  const RmseDifference empty = DifferenceOfRmse(ErrorBlocks{{1.0, 0.0}, {1, 0}}, b);
+  EXPECT_NEAR(empty.diff_deg, 0.0, 1e-12);  // 1 rad against 1 rad over all blocks
+  EXPECT_TRUE(std::isnan(empty.se_deg));
 }
 
 // Three methods: x is well below y and z (0.61 and 0.72 rad against 2 SE of 0.41 and 0.48 rad:
@@ -160,6 +163,15 @@ TEST(AddPairDeterminacyTest, CountsDiscordantPairsTheTrialOrders) {
   EXPECT_EQ(rows[0].pairs_discordant, 1);
   EXPECT_EQ(rows[0].pairs_discordant_ordered, 0);
   EXPECT_EQ(rows[1].pairs_discordant, -1);
+  // The row without blocks reads "-" in the pair columns; the totals are the other row's.
+  const std::string partial = FormatReferenceQuality(rows);
+  const size_t other_at = partial.find("\nother");
+  ASSERT_NE(other_at, std::string::npos) << partial;
+  const size_t other_end = partial.find('\n', other_at + 1);
+  const std::string other_line = partial.substr(other_at + 1, other_end - other_at - 1);
+  EXPECT_EQ(other_line.find("/3"), std::string::npos) << other_line;
+  EXPECT_NE(other_line.find(" - "), std::string::npos) << other_line;
+  EXPECT_NE(partial.find("2/3"), std::string::npos) << partial;
   rows[0].rmse_smoother = {1.0, 0.9, 0.8};  // x now last: (x, y) and (x, z) discordant too
   AddPairDeterminacy(rows, blocks);
   EXPECT_EQ(rows[0].pairs_discordant, 3);
