@@ -5,7 +5,6 @@
 // Method dispatch, runners and tables are in eval/ (estimators.h, broad_runner.h,
 // paper_tests.h, tables.h).
 #include <algorithm>
-#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -172,16 +171,11 @@ void RunBroadCommand(const BroadCliOptions& o) {
   // pair columns read "-" (the scores themselves are not affected).
   auto keep_blocks = [&mutex](BlockMap& into, const io::BroadTrial& t, const std::string& method,
                               const Trajectory& e) {
-    const VecX movement = eval::MovementMask(t.reference, t.name);
-    int scored = 0;
-    for (int k = 0; k < t.reference.size(); ++k) {
-      scored += movement[k] != 0.0 && std::isfinite(movement[k]) &&
-                t.reference.q_wxyz.row(k).allFinite();
-    }
-    if (scored < eval::kPairBlocks) return;
-    eval::ErrorBlocks b = eval::TotalErrorBlocks(e, t.reference, movement, eval::kPairBlocks);
+    std::optional<eval::ErrorBlocks> b = eval::TotalErrorBlocks(
+        e, t.reference, eval::MovementMask(t.reference, t.name), eval::kPairBlocks);
+    if (!b) return;
     std::lock_guard<std::mutex> lock(mutex);
-    into[t.name][method] = std::move(b);
+    into[t.name][method] = std::move(*b);
   };
   eval::BroadReportSeries series;
   for (const auto& method : o.m.methods) {
@@ -253,8 +247,7 @@ void RunBroadCommand(const BroadCliOptions& o) {
           keep_blocks(blocks_aligned, t, method, e);
           return e;
         };
-        results.vs_aligned.push_back(
-            eval::RunBroadTrials(aligned_trials, method, run_aligned, ro));
+        results.vs_aligned.push_back(eval::RunBroadTrials(aligned_trials, method, run_aligned, ro));
       }
     }
     if (optical_filters.size() < 2) {
@@ -280,11 +273,8 @@ void RunBroadCommand(const BroadCliOptions& o) {
               << "Reference quality: per trial, Spearman's rho of the filters' total RMSE "
                  "against the optical reference (as given) and against the smoother, and the "
                  "mean absolute difference of the two RMSEs (total; |d| heading and incl.: "
-                 "the same for the heading and inclination RMSEs). Pairs ordered by trial: "
-                 "the pairs of filters whose difference of total RMSE against the optical "
-                 "reference exceeds 2 jackknife standard errors over 10 contiguous blocks of the "
-                 "trial, so that the trial itself determines their order; discordant: the pairs "
-                 "the two references order differently, and of those, the ones so ordered:\n\n"
+                 "the same for the heading and inclination RMSEs). "
+              << eval::PairDeterminacyDescription() << "\n\n"
               << eval::FormatReferenceQuality(results.quality) << "\n";
     if (o.aligned) {
       std::cout << "The same with the optical reference aligned into the IMU's earth frame by "

@@ -178,10 +178,8 @@ std::vector<Section> BroadReportSeries::Sections(const BroadResults& r) const {
         "<p>Each filter's total RMSE against the optical reference (x) and against the "
         "smoother's estimate of the same trial (y), one point per trial; on the diagonal the "
         "smoother scores a filter as the optical system does. Per trial, Spearman's rho of the "
-        "two rankings and the mean absolute difference; the pairs of filters the trial itself "
-        "orders (RMSE difference against the optical reference beyond 2 jackknife standard "
-        "errors over 10 blocks), the pairs the two references order differently, and how many "
-        "of those the trial orders.</p>";
+        "two rankings and the mean absolute difference. " +
+        PairDeterminacyDescription() + "</p>";
     q.plots.push_back(Scatter("quality_as_given", "optical reference as given",
                               "total RMSE against the optical reference [deg]",
                               "total RMSE against the smoother [deg]", r.quality));

@@ -123,13 +123,15 @@ std::vector<ReferenceQualityRow> CompareReferences(const std::vector<BroadRunRes
   return rows;
 }
 
-ErrorBlocks TotalErrorBlocks(const Trajectory& estimate, const Trajectory& reference,
-                             const VecX& mask, int blocks) {
+std::optional<ErrorBlocks> TotalErrorBlocks(const Trajectory& estimate, const Trajectory& reference,
+                                            const VecX& mask, int blocks) {
   const int n = reference.size();
   if (estimate.size() != n || (mask.size() != 0 && mask.size() != n)) {
     throw Error("error blocks: the estimate, reference and mask differ in length");
   }
-  if (blocks < 2) throw Error("error blocks: need at least 2 blocks, got " + std::to_string(blocks));
+  if (blocks < 2) {
+    throw Error("error blocks: need at least 2 blocks, got " + std::to_string(blocks));
+  }
   std::vector<int> scored;
   for (int k = 0; k < n; ++k) {
     if (mask.size() != 0 && !(mask[k] != 0.0 && std::isfinite(mask[k]))) continue;
@@ -137,10 +139,7 @@ ErrorBlocks TotalErrorBlocks(const Trajectory& estimate, const Trajectory& refer
     scored.push_back(k);
   }
   const size_t m = scored.size();
-  if (m < static_cast<size_t>(blocks)) {
-    throw Error("error blocks: " + std::to_string(m) + " scored samples for " +
-                std::to_string(blocks) + " blocks");
-  }
+  if (m < static_cast<size_t>(blocks)) return std::nullopt;
   ErrorBlocks out;
   out.sum_sq.assign(static_cast<size_t>(blocks), 0.0);
   out.count.assign(static_cast<size_t>(blocks), 0);
@@ -188,6 +187,16 @@ RmseDifference DifferenceOfRmse(const ErrorBlocks& a, const ErrorBlocks& b) {
   return r;
 }
 
+std::string PairDeterminacyDescription() {
+  return "Pairs ordered by trial: the pairs of filters whose difference of total RMSE against the "
+         "optical reference exceeds " +
+         FormatNumber(kOrderedPairSe, 0) + " jackknife standard errors over " +
+         std::to_string(kPairBlocks) +
+         " contiguous blocks of the trial, so that the trial itself determines their order; "
+         "discordant: the pairs the two references order differently, and of those, the ones "
+         "so ordered.";
+}
+
 void AddPairDeterminacy(std::vector<ReferenceQualityRow>& rows,
                         const std::map<std::string, std::map<std::string, ErrorBlocks>>& blocks) {
   auto sign = [](double x) { return (x > 0.0) - (x < 0.0); };
@@ -209,10 +218,10 @@ void AddPairDeterminacy(std::vector<ReferenceQualityRow>& rows,
         const bool discordant = sign(row.rmse_optical[i] - row.rmse_optical[j]) !=
                                 sign(row.rmse_smoother[i] - row.rmse_smoother[j]);
         const RmseDifference d = DifferenceOfRmse(*per_method[i], *per_method[j]);
-        const bool determined = std::abs(d.diff_deg) > kOrderedPairSe * d.se_deg;
+        const bool ordered = std::abs(d.diff_deg) > kOrderedPairSe * d.se_deg;
         row.pairs_discordant += discordant;
-        row.pairs_ordered += determined;
-        row.pairs_discordant_ordered += discordant && determined;
+        row.pairs_ordered += ordered;
+        row.pairs_discordant_ordered += discordant && ordered;
       }
     }
   }
@@ -274,7 +283,7 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
   }
   TextTable table(head);
   double rho = 0.0, diff = 0.0, diff_heading = 0.0, diff_inclination = 0.0;
-  int n_rho = 0, total_pairs = 0, determined = 0, discordant = 0, discordant_determined = 0;
+  int n_rho = 0, total_pairs = 0, ordered = 0, discordant = 0, discordant_ordered = 0;
   for (const ReferenceQualityRow& r : rows) {
     std::vector<std::string> cells = {r.trial, FormatNumber(r.spearman_rho, 2),
                                       FormatNumber(r.mean_abs_diff_deg, 2)};
@@ -292,9 +301,9 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
       cells.push_back(std::to_string(r.pairs_discordant));
       cells.push_back(std::to_string(r.pairs_discordant_ordered));
       total_pairs += static_cast<int>(n * (n - 1) / 2);
-      determined += r.pairs_ordered;
+      ordered += r.pairs_ordered;
       discordant += r.pairs_discordant;
-      discordant_determined += r.pairs_discordant_ordered;
+      discordant_ordered += r.pairs_discordant_ordered;
     }
     for (size_t m = 0; m < r.methods.size(); ++m) {
       cells.push_back(FormatNumber(r.rmse_optical[m], 2));
@@ -316,9 +325,9 @@ TextTable ReferenceQualityTable(const std::vector<ReferenceQualityRow>& rows,
   }
   if (pairs) {
     mean[0] = "mean (pairs: total)";
-    mean.push_back(std::to_string(determined) + "/" + std::to_string(total_pairs));
+    mean.push_back(std::to_string(ordered) + "/" + std::to_string(total_pairs));
     mean.push_back(std::to_string(discordant));
-    mean.push_back(std::to_string(discordant_determined));
+    mean.push_back(std::to_string(discordant_ordered));
   }
   mean.resize(head.size());
   table.AddRow(mean);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,14 +71,14 @@ struct ReferenceQualityRow {
 /// per block: the scored samples (mask nonzero and finite, reference finite; all when `mask` is
 /// empty) cut in time order into `blocks` contiguous blocks of equal count (±1), an estimate's
 /// non-finite samples skipped. The blocks depend on the reference and mask only, so that two
-/// estimates' blocks cover the same samples. Throws mimu::Error when sizes disagree, `blocks`
-/// < 2, or fewer scored samples than blocks.
+/// estimates' blocks cover the same samples. Nothing when there are fewer scored samples than
+/// blocks. Throws mimu::Error when sizes disagree or `blocks` < 2.
 struct ErrorBlocks {
   std::vector<double> sum_sq;  ///< per block, rad²
   std::vector<int> count;      ///< samples summed per block
 };
-ErrorBlocks TotalErrorBlocks(const Trajectory& estimate, const Trajectory& reference,
-                             const VecX& mask, int blocks);
+std::optional<ErrorBlocks> TotalErrorBlocks(const Trajectory& estimate, const Trajectory& reference,
+                                            const VecX& mask, int blocks);
 
 /// RMSE_a − RMSE_b over all blocks, deg, and its delete-one-block jackknife standard error
 /// (Efron & Tibshirani, An Introduction to the Bootstrap, 1993, eq. 11.5), deg: leaving out
@@ -96,10 +97,15 @@ inline constexpr double kOrderedPairSe = 2.0;
 /// Default blocks for the jackknife: 10 contiguous blocks, 10–40 s each on BROAD's trials.
 inline constexpr int kPairBlocks = 10;
 
+/// What the pair columns of ReferenceQualityTable mean, one sentence with the constants above
+/// (for the CLI's and the report's explanations).
+std::string PairDeterminacyDescription();
+
 /// Fills each row's pair determinacy from the methods' error blocks against the optical
 /// reference, `blocks[trial][method]` (the row's methods must all be there; rows whose trial
-/// is absent, e.g. a movement phase shorter than the blocks, are left at −1 and shown as "-"). Discordant: the optical and smoother RMSEs order the pair
-/// differently (an exact tie in one list and not the other counts as discordant).
+/// is absent, e.g. a movement phase shorter than the blocks, are left at −1 and shown as "-").
+/// Discordant: the optical and smoother RMSEs order the pair differently (an exact tie in one list
+/// and not the other counts as discordant).
 void AddPairDeterminacy(std::vector<ReferenceQualityRow>& rows,
                         const std::map<std::string, std::map<std::string, ErrorBlocks>>& blocks);
 

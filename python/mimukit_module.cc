@@ -337,8 +337,7 @@ py::dict TrajectoryToPy(const Trajectory& traj) {
 }
 
 /// A mocap log from a path (checked as the CLI's CheckCsvEnd) or a dict.
-MocapLog MocapArg(const py::handle& o, const std::string& where, bool strict,
-                  std::string* label) {
+MocapLog MocapArg(const py::handle& o, const std::string& where, bool strict, std::string* label) {
   if (py::isinstance<py::str>(o)) {
     *label = o.cast<std::string>();
     MocapLog log = io::ReadMocapCsv(*label);

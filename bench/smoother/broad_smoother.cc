@@ -82,7 +82,8 @@ struct Options {
   std::string trials, params, json;
   int runs = 3;
   bool hard_iron = false, diagnostics = false;
-  std::vector<double> add_hard_iron;  ///< --add-hard-iron: µT, sensor frame (empty: none)
+  std::vector<double> add_hard_iron;  ///< --add-hard-iron: µT, sensor frame (empty, or 3 values
+                                      ///< as CLI11 enforces)
 };
 
 /// The trial with `offset` added to every magnetometer reading (--add-hard-iron).
@@ -301,13 +302,10 @@ int Run(const Options& o) {
                        : mimu::io::ParamsFromJson<mimu::smoother::SmootherParams>(
                              mimu::io::ReadJsonFile(o.params), o.params + ": smoother params");
   const std::string dir = mimu::eval::DefaultBroadDir();
-  if (!o.add_hard_iron.empty() && o.add_hard_iron.size() != 3) {
-    throw mimu::Error("--add-hard-iron needs three numbers BX,BY,BZ (uT)");
-  }
-  const mimu::Vec3 added = o.add_hard_iron.empty()
-                               ? mimu::Vec3::Zero()
-                               : mimu::Vec3(o.add_hard_iron[0], o.add_hard_iron[1],
-                                            o.add_hard_iron[2]);
+  const mimu::Vec3 added =
+      o.add_hard_iron.empty()
+          ? mimu::Vec3::Zero()
+          : mimu::Vec3(o.add_hard_iron[0], o.add_hard_iron[1], o.add_hard_iron[2]);
 
   std::cout << "Smoother on BROAD (" << dir << "): RMSE in deg over movement == 1, as given; "
             << "runtime = median of " << o.runs << " run(s), wall clock, num_threads "

@@ -188,10 +188,10 @@ TEST_F(EvalCliTest, EvaluateBroadReferenceQualityOnOneTrial) {
   for (int a = 0; a < 3; ++a) {
     for (int b = a + 1; b < 3; ++b) {
       const nlohmann::json &ma = q["methods"][f[a]], &mb = q["methods"][f[b]];
-      const bool optical = ma["total_rmse_optical_deg"].get<double>() <
-                           mb["total_rmse_optical_deg"].get<double>();
-      const bool smoother = ma["total_rmse_smoother_deg"].get<double>() <
-                            mb["total_rmse_smoother_deg"].get<double>();
+      const bool optical =
+          ma["total_rmse_optical_deg"].get<double>() < mb["total_rmse_optical_deg"].get<double>();
+      const bool smoother =
+          ma["total_rmse_smoother_deg"].get<double>() < mb["total_rmse_smoother_deg"].get<double>();
       discordant += optical != smoother;
     }
   }

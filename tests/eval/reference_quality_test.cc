@@ -103,11 +103,13 @@ TEST(TotalErrorBlocksTest, EqualCountBlocksOverTheScoredSamples) {
     est.set_q(k, Quat(Eigen::AngleAxisd(angle[k], Vec3::UnitZ())));
   }
   VecX mask = VecX::Ones(n);
-  mask[0] = 0.0;                                            // not scored
-  ref.q_wxyz.row(4).setConstant(std::nan(""));              // a gap in the reference
-  est.q_wxyz.row(8).setConstant(std::nan(""));              // the estimate's own NaN
+  mask[0] = 0.0;                                // not scored
+  ref.q_wxyz.row(4).setConstant(std::nan(""));  // a gap in the reference
+  est.q_wxyz.row(8).setConstant(std::nan(""));  // the estimate's own NaN
   // Scored: samples 1, 2, 3, 5, 6, 7, 8 -> blocks {1, 2, 3}, {5, 6}, {7, 8}.
-  const ErrorBlocks b = TotalErrorBlocks(est, ref, mask, 3);
+  const std::optional<ErrorBlocks> blocks = TotalErrorBlocks(est, ref, mask, 3);
+  ASSERT_TRUE(blocks.has_value());
+  const ErrorBlocks& b = *blocks;
   ASSERT_EQ(b.sum_sq.size(), 3u);
   EXPECT_EQ(b.count, (std::vector<int>{3, 2, 1}));  // sample 8 skipped
   EXPECT_NEAR(b.sum_sq[0], 0.04 + 0.09 + 0.16, 1e-12);
@@ -117,7 +119,7 @@ TEST(TotalErrorBlocksTest, EqualCountBlocksOverTheScoredSamples) {
   const OrientationMetrics m = ScoreOrientation(est, ref, mask, MatX3::Zero(n, 3));
   EXPECT_NEAR(std::sqrt((0.29 + 0.85 + 0.64) / 6.0) * kRadToDeg, m.all.total_deg, 1e-9);
   EXPECT_THROW(TotalErrorBlocks(est, ref, mask, 1), Error);
-  EXPECT_THROW(TotalErrorBlocks(est, ref, mask, 8), Error);  // 7 scored samples
+  EXPECT_FALSE(TotalErrorBlocks(est, ref, mask, 8).has_value());  // 7 scored samples
   EXPECT_THROW(TotalErrorBlocks(est, ref, VecX::Ones(n - 1), 3), Error);
 }
 
@@ -133,7 +135,7 @@ TEST(DifferenceOfRmseTest, HandDerivedJackknife) {
   const RmseDifference e = DifferenceOfRmse(c, h);
   EXPECT_NEAR(e.diff_deg, 0.5 * kRadToDeg, 1e-9);
   EXPECT_NEAR(e.se_deg, 0.0, 1e-9);
-  EXPECT_THROW(DifferenceOfRmse(a, c), Error);                               // 2 against 3 blocks
+  EXPECT_THROW(DifferenceOfRmse(a, c), Error);  // 2 against 3 blocks
   // An estimate with no sample once block 1 is left out: no RMSE there, so no SE either.
   const RmseDifference empty = DifferenceOfRmse(ErrorBlocks{{1.0, 0.0}, {1, 0}}, b);
   EXPECT_NEAR(empty.diff_deg, 0.0, 1e-12);  // 1 rad against 1 rad over all blocks
